@@ -1,0 +1,40 @@
+# `make demo` and `make test` create .venv when it is missing and install into it.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+TEST_STAMP := $(VENV)/.installed-test
+export OMP_NUM_THREADS=1
+export OPENBLAS_NUM_THREADS=1
+export MKL_NUM_THREADS=1
+
+.PHONY: demo test lint bench clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+$(STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e .
+	touch $@
+
+$(TEST_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install -q -e ".[test]"
+	touch $@ $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/swarm up configs/ctf3.toml --seed 1 --sim-seconds 120 --run-dir runs/demo
+
+test: $(TEST_STAMP)
+	$(BIN)/ruff check swarm world tests
+	$(BIN)/python -m pytest -q
+
+lint: $(TEST_STAMP)
+	$(BIN)/ruff check swarm world tests
+
+bench: $(STAMP)
+	$(BIN)/swarm bench world --robots 1,10,20,50
+	$(BIN)/swarm bench fleet configs/ctf3.toml --robots 1,5,10,20
+
+clean:
+	rm -rf $(VENV) runs .pytest_cache

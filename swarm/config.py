@@ -1,0 +1,421 @@
+"""Scenario configuration: frozen dataclasses loaded from TOML and validated in one place.
+
+A scenario file has `[scenario]`, `[world]` (arena, physics, clock, `[[world.bases]]`,
+`[[world.objects]]`), `[[robots]]` (one entry per robot, or a group with `count`) and `[bus]`.
+Unknown keys are errors; every bad value fails at load with a message naming the key, the value
+and what is allowed. Defaults follow the thesis: Pioneer2DX-like robots (§7), the parameter
+intervals of Tab. 9.2 (robots) and Tab. 9.3 (objects).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from swarm.errors import ConfigError
+
+
+def _p(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: float | None = None,
+       choices: tuple | None = None, factory: Any = dataclasses.MISSING) -> Any:
+    """A dataclass field with validation bounds kept in its metadata."""
+    meta = {"lo": lo, "hi": hi, "choices": choices}
+    if factory is not dataclasses.MISSING:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class ArenaConfig:
+    """Rectangular arena centred on the origin, enclosed by walls."""
+
+    size: tuple[float, float] = _p((8.0, 8.0))
+    """Inner width (x) and depth (y) in metres."""
+    wall_height: float = _p(0.3, lo=0.05, hi=5.0)
+    """Height of the walls in metres."""
+    floor_friction: float = _p(0.8, lo=0.0, hi=2.0)
+    """Lateral friction coefficient of the floor."""
+
+
+@dataclass(frozen=True)
+class BaseConfig:
+    """A goal base: a flat coloured disc; an object whose centre enters it is delivered."""
+
+    id: str
+    """Name of the base, e.g. "yellow"."""
+    position: tuple[float, float]
+    """Centre (x, y) in the world frame, metres."""
+    radius: float = _p(0.5, lo=0.05, hi=10.0)
+    """Radius in metres."""
+    colour: tuple[float, float, float] = _p((1.0, 1.0, 0.0))
+    """RGB colour in [0, 1]."""
+    value: float = _p(100.0)
+    """Reward for delivering an object here (§7.1: 100; §8.6.1: 20 / 20 / 10,000)."""
+
+
+@dataclass(frozen=True)
+class ObjectConfig:
+    """One object (or `count` identical ones) to be delivered; Tab. 9.3 gives the intervals."""
+
+    shape: str = _p("cylinder", choices=("cube", "cylinder", "sphere"))
+    """Collision shape."""
+    width: float = _p(0.12, lo=0.02, hi=1.0)
+    """Side (cube) or diameter (cylinder, sphere) in metres."""
+    height: float = _p(0.18, lo=0.02, hi=1.0)
+    """Height in metres (ignored for spheres)."""
+    mass: float = _p(1.0, lo=0.01, hi=100.0)
+    """Mass in kg."""
+    friction: float = _p(0.6, lo=0.0, hi=2.0)
+    """Lateral friction coefficient of the object's surface."""
+    position: tuple[float, float] | None = _p(None)
+    """Start (x, y); a random free place when absent."""
+    count: int = _p(1, lo=1, hi=1000)
+    """How many such objects."""
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """The arena, its physics and its clock (DESIGN.md, "Time")."""
+
+    arena: ArenaConfig = _p(factory=ArenaConfig)
+    """Arena geometry."""
+    bases: tuple[BaseConfig, ...] = _p(())
+    """Goal bases."""
+    objects: tuple[ObjectConfig, ...] = _p(())
+    """Objects to deliver."""
+    physics_hz: float = _p(240.0, lo=60.0, hi=2000.0)
+    """Physics substep rate in Hz."""
+    control_period: float = _p(0.1, lo=0.005, hi=2.0)
+    """Simulated seconds between two perceptions (one tick)."""
+    solver_iterations: int = _p(10, lo=1, hi=200)
+    """PyBullet constraint solver iterations per substep (see README, "Physics choices")."""
+    clock: str = _p("lockstep", choices=("lockstep", "realtime"))
+    """lockstep: wait for every live robot's command each tick; realtime: wall-clock pace."""
+    lockstep_deadline: float = _p(5.0, lo=0.01, hi=600.0)
+    """Wall seconds the world waits for a robot's command before it records `late`."""
+    start_timeout: float = _p(60.0, lo=0.5, hi=3600.0)
+    """Wall seconds the world waits at start for every configured robot to be alive."""
+    respawn: bool = _p(True)
+    """Whether a delivered object reappears at a random free place."""
+    truth_every: int = _p(10, lo=1, hi=100000)
+    """Publish world/truth every this many ticks."""
+
+
+@dataclass(frozen=True)
+class MorphologyConfig:
+    """Physical parameters of a robot body (Tab. 9.2); heterogeneity comes from these."""
+
+    motor_power: float = _p(3.0, lo=0.05, hi=50.0)
+    """Heaviest mass (kg) the robot can push on the floor: sets the wheels' force limit."""
+    motor_speed: float = _p(0.2, lo=0.01, hi=2.0)
+    """Top forward speed in m/s (Tab. 9.2: 0.03 to 0.2)."""
+    turn_speed: float = _p(1.5, lo=0.05, hi=10.0)
+    """Top yaw rate in rad/s."""
+    gripper_length: float = _p(0.12, lo=0.02, hi=0.5)
+    """Depth of the gripper's jaws in metres (Tab. 9.2: 0.08 to 0.2)."""
+    gripper_span: float = _p(0.3, lo=0.05, hi=1.0)
+    """Opening between the jaws in metres; wider objects cannot be seized (Tab. 9.2: 0.16 to 0.5)."""
+    closing_force: float = _p(10.0, lo=0.1, hi=200.0)
+    """Closing force in kg-force: limits what the closed gripper can hold and pull."""
+    lifting_force: float = _p(40.0, lo=0.1, hi=500.0)
+    """Lifting force in kg-force (Tab. 9.2: 30 to 80)."""
+    form: str = _p("normal", choices=("normal", "barb"))
+    """Shape of the jaws (Fig. 9.11)."""
+    chassis: tuple[float, float, float] = _p((0.44, 0.38, 0.22))
+    """Chassis length, width, height in metres (Pioneer2DX-like)."""
+    mass: float = _p(9.0, lo=0.5, hi=200.0)
+    """Mass of the chassis in kg."""
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Range and field of view of the robot's perception of objects, bases and robots."""
+
+    range: float = _p(8.0, lo=0.1, hi=1000.0)
+    """Sensor range in metres."""
+    fov: float = _p(360.0, lo=1.0, hi=360.0)
+    """Field of view in degrees, centred on the heading (§9.7.1.1: two lasers give 360)."""
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """One robot; with `count` > 1 a group whose ids are `{id}{1..count}`."""
+
+    id: str
+    """Robot id (letters, digits, '_' and '-'), or the id prefix of a group."""
+    position: tuple[float, float] | None = _p(None)
+    """Start (x, y) in metres; a random free place when absent."""
+    yaw: float | None = _p(None)
+    """Start heading in degrees; random when absent."""
+    count: int = _p(1, lo=1, hi=1000)
+    """Number of robots in this group."""
+    controller: str = _p("scripted", choices=("scripted",))
+    """What turns perceptions into commands."""
+    target_base: str = _p("nearest")
+    """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
+    morphology: MorphologyConfig = _p(factory=MorphologyConfig)
+    """Body parameters."""
+    sensor: SensorConfig = _p(factory=SensorConfig)
+    """Perception parameters."""
+    restart: str = _p("always", choices=("always", "never"))
+    """Whether the supervisor restarts this robot's process when it dies."""
+    restart_limit: int = _p(5, lo=0, hi=1000)
+    """Most restarts per robot in one run."""
+    status_period: float = _p(1.0, lo=0.05, hi=60.0)
+    """Simulated seconds between two status messages."""
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """Zenoh session settings shared by every process of the fleet."""
+
+    fleet: str = _p("default")
+    """Fleet name: all keys live under swarm/{fleet}/."""
+    listen: tuple[str, ...] = _p(())
+    """Endpoints the router listens on; empty: a free port on 127.0.0.1."""
+    connect: tuple[str, ...] = _p(())
+    """Endpoints clients connect to; empty: the supervisor's router."""
+    multicast_scouting: bool = _p(False)
+    """Zenoh multicast scouting (off: no surprise peers)."""
+    zenoh_config: str | None = _p(None)
+    """Optional path to a standard Zenoh json5 config applied first."""
+
+
+@dataclass(frozen=True)
+class ScenarioMeta:
+    """Name and seed of the scenario."""
+
+    name: str = _p("scenario")
+    """Human-readable name."""
+    seed: int = _p(0, lo=0)
+    """Root seed; fans out to the world and every robot via numpy SeedSequence."""
+    thesis: str = _p("")
+    """Thesis section this scenario reproduces."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole scenario file."""
+
+    scenario: ScenarioMeta = _p(factory=ScenarioMeta)
+    world: WorldConfig = _p(factory=WorldConfig)
+    robots: tuple[RobotConfig, ...] = _p(())
+    bus: BusConfig = _p(factory=BusConfig)
+
+    def robot(self, robot_id: str) -> RobotConfig:
+        """The robot with this id; ConfigError naming the known ids otherwise."""
+        for r in self.robots:
+            if r.id == robot_id:
+                return r
+        known = ", ".join(r.id for r in self.robots)
+        raise ConfigError(f"unknown robot id {robot_id!r}; this scenario has: {known}")
+
+    @property
+    def robot_ids(self) -> tuple[str, ...]:
+        return tuple(r.id for r in self.robots)
+
+
+# ---------------------------------------------------------------- loading and validation
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, key: str, meta: dict | None = None) -> Any:
+    """Convert a TOML value to the annotated type, raising ConfigError naming `key`."""
+    meta = meta or {}
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None:
+            return None
+        return _convert(value, args[0], key, meta)
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ConfigError(f"{key}: expected a table, got {value!r}")
+        return _build(tp, value, key)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"{key}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}: {value!r}")
+        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: expected an integer, got {value!r}")
+        out = value
+    elif tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{key}: expected a number, got {value!r}")
+        out = float(value)
+        if not math.isfinite(out):
+            raise ConfigError(f"{key}: expected a finite number, got {value!r}")
+    elif tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {value!r}")
+        out = value
+    else:  # pragma: no cover - a schema error, not a user error
+        raise TypeError(f"unsupported config type {_type_name(tp)} at {key}")
+    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
+    if choices is not None and out not in choices:
+        allowed = " | ".join(repr(c) for c in choices)
+        raise ConfigError(f"{key}: {out!r} is not allowed; use one of {allowed}")
+    if lo is not None and out < lo or hi is not None and out > hi:
+        raise ConfigError(f"{key}: {out!r} is out of range; allowed [{lo}, {hi}]")
+    return out
+
+
+def _build(cls: type, table: dict, prefix: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        where = f"{prefix}." if prefix else ""
+        allowed = ", ".join(sorted(fields))
+        raise ConfigError(f"unknown key {where}{unknown[0]}; allowed keys here: {allowed}")
+    kwargs = {}
+    for name, f in fields.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if name in table:
+            kwargs[name] = _convert(table[name], hints[name], key, dict(f.metadata))
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise ConfigError(f"missing required key {key}")
+    return cls(**kwargs)
+
+
+def _expand_groups(robots: tuple[RobotConfig, ...]) -> tuple[RobotConfig, ...]:
+    out: list[RobotConfig] = []
+    for r in robots:
+        if r.count == 1:
+            out.append(r)
+            continue
+        if r.position is not None:
+            raise ConfigError(f"robots.{r.id}: a group (count = {r.count}) cannot have one position")
+        out.extend(dataclasses.replace(r, id=f"{r.id}{i}", count=1) for i in range(1, r.count + 1))
+    return tuple(out)
+
+
+def _check(sc: Scenario) -> None:
+    import re
+
+    if not sc.robots:
+        raise ConfigError("robots: at least one [[robots]] entry is required")
+    ids = [r.id for r in sc.robots]
+    for rid in ids:
+        if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", rid):
+            raise ConfigError(f"robots.id: {rid!r} is not allowed; use letters, digits, _ and -")
+    dup = {i for i in ids if ids.count(i) > 1}
+    if dup:
+        raise ConfigError(f"robots.id: duplicate id {sorted(dup)[0]!r}")
+    base_ids = [b.id for b in sc.world.bases]
+    if len(set(base_ids)) != len(base_ids):
+        raise ConfigError("world.bases.id: base ids must be unique")
+    if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", sc.bus.fleet):
+        raise ConfigError(f"bus.fleet: {sc.bus.fleet!r} is not allowed; use letters, digits, _ and -")
+    allowed = ("nearest", "best", *base_ids)
+    for r in sc.robots:
+        if r.target_base not in allowed:
+            raise ConfigError(
+                f"robots.{r.id}.target_base: {r.target_base!r} is not allowed; "
+                f"use one of {' | '.join(allowed)}")
+    sx, sy = sc.world.arena.size
+    if not (0.5 <= sx <= 200 and 0.5 <= sy <= 200):
+        raise ConfigError(f"world.arena.size: {sc.world.arena.size!r} is out of range; "
+                          "allowed 0.5 to 200 m per side")
+    for b in sc.world.bases:
+        if abs(b.position[0]) > sx / 2 or abs(b.position[1]) > sy / 2:
+            raise ConfigError(f"world.bases.{b.id}.position: {b.position!r} is outside the arena")
+
+
+def from_dict(data: dict, source: str = "<dict>") -> Scenario:
+    """Build and validate a Scenario from a parsed TOML table."""
+    try:
+        sc = _build(Scenario, data, "")
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+    sc = dataclasses.replace(sc, robots=_expand_groups(sc.robots))
+    try:
+        _check(sc)
+    except ConfigError as e:
+        raise ConfigError(f"{source}: {e}") from None
+    return sc
+
+
+def load(path: str | Path, overrides: dict | None = None) -> Scenario:
+    """Load a scenario TOML file, with optional nested overrides (e.g. {"scenario": {"seed": 3}})."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"config file not found: {p}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{p}: not valid TOML: {e}") from None
+    if overrides:
+        data = merge(data, overrides)
+    return from_dict(data, str(p))
+
+
+def merge(base: dict, over: dict) -> dict:
+    """Recursively merge `over` into a copy of `base` (tables merge, other values replace)."""
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def to_dict(obj: Any) -> Any:
+    """The inverse of loading: plain TOML-able data (None values left out)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if getattr(obj, f.name) is not None}
+    if isinstance(obj, tuple | list):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+def dumps_toml(data: dict) -> str:
+    """Serialise plain data (from `to_dict`) as TOML, enough for resolved configs."""
+    lines: list[str] = []
+
+    def scalar(v: Any) -> str:
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, list):
+            return "[" + ", ".join(scalar(x) for x in v) + "]"
+        return repr(v)
+
+    def table(d: dict, path: str) -> None:
+        simple = {k: v for k, v in d.items() if not isinstance(v, dict)
+                  and not (isinstance(v, list) and v and isinstance(v[0], dict))}
+        for k, v in simple.items():
+            lines.append(f"{k} = {scalar(v)}")
+        for k, v in d.items():
+            sub = f"{path}.{k}" if path else k
+            if isinstance(v, dict):
+                lines.append(f"\n[{sub}]")
+                table(v, sub)
+            elif isinstance(v, list) and v and isinstance(v[0], dict):
+                for item in v:
+                    lines.append(f"\n[[{sub}]]")
+                    table(item, sub)
+
+    table(data, "")
+    return "\n".join(lines).lstrip() + "\n"
