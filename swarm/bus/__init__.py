@@ -1,0 +1,1 @@
+"""The only code that imports zenoh: keys, codec, session configuration, the node wrapper."""

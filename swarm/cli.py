@@ -1,0 +1,349 @@
+"""`swarm`: start, supervise and inspect fleets; run single processes across machines; benchmark.
+
+Each command's docstring is its --help. User errors (bad config, port in use, router unreachable,
+unknown robot id) print one line and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from swarm import config as cfgmod
+from swarm.errors import SwarmError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Robot swarm that learns and imitates (thesis: Learning and imitation "
+                       "in heterogeneous robot groups).")
+bench_app = typer.Typer(no_args_is_help=True, help="Measure the speed of the world and fleets.")
+app.add_typer(bench_app, name="bench")
+
+ConfigArg = Annotated[Path, typer.Argument(help="Scenario TOML file, e.g. configs/ctf3.toml.")]
+ConnectOpt = Annotated[list[str] | None, typer.Option(
+    "--connect", help="Router endpoint to connect to, e.g. tcp/192.168.1.10:7447.")]
+ListenOpt = Annotated[list[str] | None, typer.Option(
+    "--listen", help="Endpoint to listen on, e.g. tcp/0.0.0.0:7447.")]
+SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (default: the config's).")]
+ZenohCfgOpt = Annotated[Path | None, typer.Option(
+    "--zenoh-config", help="Standard Zenoh json5 config file, applied first.")]
+
+
+def _fail(msg: str, code: int = 2) -> typer.Exit:
+    typer.echo(f"error: {msg}", err=True)
+    return typer.Exit(code)
+
+
+def user_errors(fn):
+    """Turn SwarmError into one line on stderr and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except SwarmError as e:
+            raise _fail(str(e)) from None
+
+    return wrapper
+
+
+def _load(path: Path, seed: int | None, realtime: bool = False) -> cfgmod.Scenario:
+    over: dict = {}
+    if seed is not None:
+        if seed < 0:
+            raise SwarmError(f"--seed: {seed} is out of range; use a non-negative integer")
+        over["scenario"] = {"seed": seed}
+    if realtime:
+        over["world"] = {"clock": "realtime"}
+    return cfgmod.load(path, over)
+
+
+def _process_logging(name: str) -> None:
+    logging.basicConfig(level=logging.INFO,
+                        format=f"%(asctime)s {name} %(name)s %(levelname)s %(message)s")
+
+
+def _stop_on_signals(stop) -> None:
+    def handler(signum, frame):
+        stop()
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
+def _client_spec(sc: cfgmod.Scenario, connect: list[str] | None, listen: list[str] | None,
+                 zenoh_config: Path | None):
+    from swarm.bus.session import SessionSpec
+
+    connect_eps = tuple(connect or sc.bus.connect or ("tcp/127.0.0.1:7447",))
+    return SessionSpec(mode="client" if not listen else "peer", connect=connect_eps,
+                       listen=tuple(listen or ()), multicast_scouting=sc.bus.multicast_scouting,
+                       config_file=str(zenoh_config) if zenoh_config else sc.bus.zenoh_config)
+
+
+# --------------------------------------------------------------------------- up
+
+
+@app.command()
+@user_errors
+def up(
+    config: ConfigArg,
+    seed: SeedOpt = None,
+    sim_seconds: Annotated[float | None, typer.Option(
+        help="Stop after this many simulated seconds.")] = None,
+    wall_seconds: Annotated[float | None, typer.Option(
+        help="Stop after this many wall-clock seconds.")] = None,
+    realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace (default: lockstep).")]
+    = False,
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Where to write the run (default: runs/<scenario>-<time>).")] = None,
+    listen: Annotated[str | None, typer.Option(
+        help="Router endpoint (default tcp/127.0.0.1:7447, or a free port if taken).")] = None,
+    quiet: Annotated[bool, typer.Option(help="No live table; only the final summary.")] = False,
+) -> None:
+    """Start the embedded router, the world and one process per robot, and supervise them."""
+    from rich.console import Console
+    from rich.live import Live
+
+    from swarm.bus.session import check_endpoint
+    from swarm.fleet.supervisor import Supervisor
+    from swarm.fleet.table import fleet_table
+
+    if sim_seconds is not None and wall_seconds is not None:
+        raise SwarmError("give either --sim-seconds or --wall-seconds, not both")
+    for name, v in (("--sim-seconds", sim_seconds), ("--wall-seconds", wall_seconds)):
+        if v is not None and not v > 0:
+            raise SwarmError(f"{name}: {v} is out of range; use a positive number of seconds")
+    if listen:
+        check_endpoint(listen)
+    sc = _load(config, seed, realtime)
+    seed_v = sc.scenario.seed
+    rd = run_dir or Path("runs") / f"{sc.scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    rd.mkdir(parents=True, exist_ok=True)
+    (rd / "logs").mkdir(exist_ok=True)
+    logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,
+                        format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
+    console = Console(stderr=False)
+    sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
+                     listen=listen)
+    if quiet or not console.is_terminal:
+        code = sup.run()
+    else:
+        last = [0.0]
+        with Live(console=console, refresh_per_second=4, transient=False) as live:
+            def update(s) -> None:
+                now = time.monotonic()
+                if now - last[0] >= 0.25:
+                    last[0] = now
+                    live.update(fleet_table(s))
+
+            sup.on_update = update
+            code = sup.run()
+            live.update(fleet_table(sup))
+    _print_summary(console, sup.summary)
+    raise typer.Exit(code)
+
+
+def _print_summary(console, s: dict) -> None:
+    d = s["deliveries"]
+    per_base = ", ".join(f"{b} {n}" for b, n in d["per_base"].items())
+    per_robot = ", ".join(f"{r} {n}" for r, n in d["per_robot"].items())
+    state = "completed" if s["completed"] else ("interrupted" if s["interrupted"] else "FAILED")
+    console.print(f"run {state}: {s['sim_seconds']:.1f} simulated s in {s['wall_seconds']:.1f} "
+                  f"wall s ({s['rtf']:.1f}x real time), {s['ticks']} ticks, seed {s['seed']}")
+    console.print(f"deliveries: {d['total']} (per base: {per_base}; per robot: {per_robot})")
+    console.print(f"late commands: {s['late_commands']['total']}, restarts: "
+                  f"{sum(s['restarts'].values())}, dropped messages: "
+                  f"{s['dropped_messages']['world'] + sum(s['dropped_messages']['robots'].values())}")
+    for f in s["failures"]:
+        console.print(f"[red]failure:[/] {f}")
+    console.print("wrote:")
+    for name, path in s["files"].items():
+        console.print(f"  {name:8s} {path}")
+
+
+# ------------------------------------------------------------------ single processes
+
+
+@app.command()
+@user_errors
+def router(
+    listen: ListenOpt = None,
+    connect: ConnectOpt = None,
+    zenoh_config: ZenohCfgOpt = None,
+    multicast: Annotated[bool, typer.Option(help="Enable Zenoh multicast scouting.")] = False,
+) -> None:
+    """Run a Zenoh router for fleets spread over several machines (Ctrl-C to stop)."""
+    from swarm.bus.node import Node
+    from swarm.bus.session import SessionSpec
+
+    eps = tuple(listen or ("tcp/0.0.0.0:7447",))
+    spec = SessionSpec(mode="router", listen=eps, connect=tuple(connect or ()),
+                       multicast_scouting=multicast,
+                       config_file=str(zenoh_config) if zenoh_config else None)
+    stop = threading.Event()
+    _stop_on_signals(stop.set)
+    with Node(spec, "default"):
+        typer.echo(f"router listening on {', '.join(eps)} (Ctrl-C to stop)")
+        stop.wait()
+
+
+@app.command()
+@user_errors
+def world(
+    config: ConfigArg,
+    connect: ConnectOpt = None,
+    listen: ListenOpt = None,
+    seed: SeedOpt = None,
+    sim_seconds: Annotated[float | None, typer.Option(help="Stop at this simulated time.")] = None,
+    realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
+    run_dir: Annotated[Path | None, typer.Option(help="Where to write arena.png.")] = None,
+    zenoh_config: ZenohCfgOpt = None,
+) -> None:
+    """Run the world process (PyBullet) of a fleet, connected to a router."""
+    from swarm.bus.node import Node
+
+    _process_logging("world")
+    sc = _load(config, seed, realtime)
+    from world.process import WorldProcess
+
+    with Node(_client_spec(sc, connect, listen, zenoh_config), sc.bus.fleet) as node:
+        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir)
+        _stop_on_signals(wp.stop)
+        try:
+            counters = wp.run()
+        finally:
+            wp.close()
+    logging.getLogger("swarm.world").info("world finished: %s", counters)
+
+
+@app.command()
+@user_errors
+def robot(
+    config: ConfigArg,
+    id: Annotated[str, typer.Option("--id", help="Robot id from the config.")],
+    connect: ConnectOpt = None,
+    listen: ListenOpt = None,
+    seed: SeedOpt = None,
+    restarts: Annotated[int, typer.Option(help="How often this robot was restarted.")] = 0,
+    zenoh_config: ZenohCfgOpt = None,
+) -> None:
+    """Run one robot process, connected to a router."""
+    from swarm.bus.node import Node
+    from swarm.robot.process import RobotProcess
+
+    _process_logging(f"robot-{id}")
+    sc = _load(config, seed)
+    sc.robot(id)  # unknown id: one clear line before touching the bus
+    stop = threading.Event()
+    _stop_on_signals(stop.set)
+    with Node(_client_spec(sc, connect, listen, zenoh_config), sc.bus.fleet) as node:
+        RobotProcess(sc, id, node, sc.scenario.seed, restarts).run(stop)
+
+
+@app.command()
+@user_errors
+def status(
+    connect: Annotated[str, typer.Option(help="Router endpoint.")] = "tcp/127.0.0.1:7447",
+    fleet: Annotated[str, typer.Option(help="Fleet name (the config's bus.fleet).")] = "default",
+    wait: Annotated[float, typer.Option(help="Seconds to listen for robot status.")] = 1.5,
+) -> None:
+    """List the live processes of a fleet (liveliness tokens) and each robot's last status."""
+    from rich.console import Console
+
+    from swarm.bus.node import Node
+    from swarm.bus.session import SessionSpec
+    from swarm.fleet.table import status_table
+    from swarm.protocol import RobotStatus
+
+    statuses: dict = {}
+    with Node(SessionSpec(mode="client", connect=(connect,)), fleet) as node:
+        node.subscribe(node.keys.all_status(), RobotStatus,
+                       lambda k, st: statuses.__setitem__(st.id, st))
+        alive = node.alive_now()
+        if not alive:
+            raise _fail(f"no live process in fleet {fleet!r} at {connect}", 1)
+        deadline = time.monotonic() + wait
+        robots = {i for r, i in alive if r == "robot"}
+        while time.monotonic() < deadline and not robots <= set(statuses):
+            time.sleep(0.05)
+        alive = node.alive_now()
+    Console().print(status_table(alive, statuses))
+
+
+# ---------------------------------------------------------------------------- bench
+
+
+def _counts(text: str) -> list[int]:
+    try:
+        out = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SwarmError(f"--robots: {text!r} is not a comma-separated list of integers") from None
+    if not out or min(out) < 1:
+        raise SwarmError(f"--robots: {text!r}; give positive counts such as 1,10,20")
+    return out
+
+
+def _bench_output(rows: list[dict], json_file: Path | None, title: str) -> None:
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    t = Table(title=title)
+    for col in ("robots", "ticks_per_s", "rtf"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        t.add_row(str(r["robots"]), f"{r['ticks_per_s']:.1f}", f"{r['rtf']:.2f}x")
+    Console().print(t)
+    if json_file:
+        json_file.write_text(json.dumps(rows, indent=2))
+
+
+@bench_app.command("world")
+@user_errors
+def bench_world(
+    robots: Annotated[str, typer.Option(help="Robot counts, comma separated.")] = "1,10,20,50",
+    seconds: Annotated[float, typer.Option(help="Simulated seconds per count.")] = 10.0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Physics and perception only (no bus): ticks per second and real-time factor."""
+    for k, v in {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}.items():
+        os.environ.setdefault(k, v)
+    from world.bench import bench_world as run
+
+    _bench_output(run(_counts(robots), seconds=seconds), json_file, "world: physics + perception")
+
+
+@bench_app.command("fleet")
+@user_errors
+def bench_fleet(
+    config: ConfigArg,
+    robots: Annotated[str, typer.Option(help="Robot counts, comma separated.")] = "1,5,10,20",
+    sim_seconds: Annotated[float, typer.Option(help="Simulated seconds per count.")] = 20.0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Lockstep fleets of scripted robots as real processes: ticks per second and real-time factor."""
+    from swarm.fleet.bench import bench_fleet as run
+
+    sc = cfgmod.load(config)
+    _bench_output(run(sc, _counts(robots), sim_seconds=sim_seconds), json_file,
+                  f"fleet: {sc.scenario.name}, lockstep")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    app(prog_name="swarm")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()
+    sys.exit(0)

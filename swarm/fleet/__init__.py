@@ -1,0 +1,1 @@
+"""Spawning, supervising and monitoring the processes of a fleet."""

@@ -1,0 +1,261 @@
+"""`swarm up`: the embedded router, the world and one process per robot, supervised.
+
+The supervisor's own Zenoh session *is* the router (mode "router" of the eclipse-zenoh package),
+so one machine needs nothing but pip. It records every world event to `events.jsonl`, restarts
+robots that die (per `restart` / `restart_limit`), shows a live table, stops everything at the
+end, on Ctrl-C or when the wall-clock limit is hit, and writes `summary.json`.
+
+A death is noticed by polling the child (every 50 ms) and by its liveliness token going away
+(milliseconds after a SIGKILL, NOTES.md); the restart is written to `events.jsonl` with the
+exit code.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from swarm import config as cfgmod
+from swarm.bus.node import Node
+from swarm.bus.session import SessionSpec, client_endpoint, free_tcp_endpoint
+from swarm.config import Scenario
+from swarm.fleet.spawn import Child, swarm_argv
+from swarm.fleet.summary import build_summary
+from swarm.protocol import RobotStatus, Truth, WorldEvent
+
+log = logging.getLogger(__name__)
+
+DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+
+
+@dataclass
+class RobotView:
+    """What the supervisor knows of one robot, for the live table and the summary."""
+
+    id: str
+    alive: bool = False
+    deliveries: int = 0
+    controller: str = ""
+    state: str = "starting"
+    led: float = 0.0
+    ticks_per_s: float = 0.0
+    late: int = 0
+    restarts: int = 0
+    dropped: int = 0
+    failed: bool = False
+    _tick: int = -1
+    _wall: float = 0.0
+
+
+def event_record(ev: WorldEvent) -> dict:
+    """The events.jsonl line of an event (wall clock in its own field, `wall`)."""
+    return {"kind": ev.kind, "tick": ev.tick, "t": round(ev.t, 6), "robot": ev.robot,
+            "object": ev.object, "base": ev.base, "detail": ev.detail, "wall": ev.wall}
+
+
+def pick_listen(listen: str | None) -> str:
+    """The router endpoint: as given, else 7447 on loopback when free, else a free port."""
+    if listen:
+        return listen
+    import socket
+
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", 7447))
+            return DEFAULT_LISTEN
+        except OSError:
+            return free_tcp_endpoint()
+
+
+class Supervisor:
+    """Runs one fleet to completion; `run()` returns the process exit code."""
+
+    def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
+                 sim_seconds: float | None = None, wall_seconds: float | None = None,
+                 listen: str | None = None, on_update=None):
+        self.sc = scenario
+        self.run_dir = run_dir
+        self.seed = seed
+        self.sim_seconds = sim_seconds
+        self.wall_seconds = wall_seconds
+        self.listen = pick_listen(listen)
+        self.on_update = on_update
+        self.views = {r: RobotView(r) for r in scenario.robot_ids}
+        self.world_alive = False
+        self.per_base: dict[str, int] = {}
+        self.end: WorldEvent | None = None
+        self.sim_t = 0.0
+        self.tick = 0
+        self.started_wall: float | None = None
+        self.end_wall: float | None = None
+        self._lock = threading.Lock()
+        self._ended = threading.Event()
+        self._events_file = None
+        self.failures: list[str] = []
+        self.restart_events: list[dict] = []
+        self.wall_start = time.monotonic()
+
+    # ------------------------------------------------------------ bus handlers
+
+    def _on_event(self, _key: str, ev: WorldEvent) -> None:
+        with self._lock:
+            self._events_file.write(json.dumps(event_record(ev)) + "\n")
+            self._events_file.flush()
+            self.tick, self.sim_t = ev.tick, ev.t
+            v = self.views.get(ev.robot)
+            if ev.kind == "delivered":
+                self.per_base[ev.base] = self.per_base.get(ev.base, 0) + 1
+                if v:
+                    v.deliveries += 1
+            elif ev.kind == "late" and v:
+                v.late += 1
+            elif ev.kind == "start":
+                self.started_wall = time.monotonic()
+            elif ev.kind == "end":
+                self.end = ev
+                self.end_wall = time.monotonic()
+                self._ended.set()
+
+    def _on_status(self, _key: str, st: RobotStatus) -> None:
+        v = self.views.get(st.id)
+        if v is None:
+            return
+        now = time.monotonic()
+        with self._lock:
+            if v._tick >= 0 and st.tick > v._tick and now > v._wall:
+                v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
+            v._tick, v._wall = st.tick, now
+            v.controller, v.state, v.led, v.dropped = st.controller, st.state, st.led, st.dropped
+
+    def _on_truth(self, _key: str, tr: Truth) -> None:
+        with self._lock:
+            self.tick, self.sim_t = max(self.tick, tr.tick), max(self.sim_t, tr.t)
+
+    def _on_alive(self, role: str, ident: str, present: bool) -> None:
+        with self._lock:
+            if role == "world":
+                self.world_alive = present
+            elif ident in self.views:
+                self.views[ident].alive = present
+
+    def wall_now(self) -> float:
+        """Wall seconds since the world started (0 before)."""
+        if self.started_wall is None:
+            return 0.0
+        return (self.end_wall or time.monotonic()) - self.started_wall
+
+    # ------------------------------------------------------------------ running
+
+    def _write_processes(self, children: list[Child]) -> None:
+        data = {c.name: {"pid": c.pid, "restarts": c.restarts, "argv": c.argv} for c in children}
+        tmp = self.run_dir / "processes.json.tmp"
+        tmp.write_text(json.dumps(data, indent=1))
+        tmp.replace(self.run_dir / "processes.json")
+
+    def _record_restart(self, child: Child, rid: str, code: int) -> None:
+        ev = WorldEvent("restart", self.tick, self.sim_t, robot=rid, wall=time.time(),
+                        detail={"exit_code": float(code), "restarts": float(child.restarts)})
+        with self._lock:
+            self._events_file.write(json.dumps(event_record(ev)) + "\n")
+            self._events_file.flush()
+            self.views[rid].restarts = child.restarts
+
+    def run(self) -> int:
+        rd = self.run_dir
+        (rd / "logs").mkdir(parents=True, exist_ok=True)
+        resolved = cfgmod.merge(cfgmod.to_dict(self.sc), {"scenario": {"seed": self.seed}})
+        cfg_path = rd / "config.toml"
+        cfg_path.write_text(cfgmod.dumps_toml(resolved))
+        self._events_file = open(rd / "events.jsonl", "a")
+        bus = self.sc.bus
+        node = Node(SessionSpec(mode="router", listen=(self.listen,),
+                                multicast_scouting=bus.multicast_scouting,
+                                config_file=bus.zenoh_config), bus.fleet)
+        keys = node.keys
+        node.subscribe(keys.events(), WorldEvent, self._on_event)
+        node.subscribe(keys.all_status(), RobotStatus, self._on_status)
+        node.subscribe(keys.truth(), Truth, self._on_truth)
+        node.watch_alive(keys.all_alive(), self._on_alive)
+        node.declare_alive("supervisor", "up")
+        connect = client_endpoint(self.listen)
+        common = ["--connect", connect, "--seed", str(self.seed)]
+        world_args = ["world", str(cfg_path), *common, "--run-dir", str(rd)]
+        if self.sim_seconds is not None:
+            world_args += ["--sim-seconds", str(self.sim_seconds)]
+        world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
+        robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common),
+                           rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
+        children = [world, *robots.values()]
+        interrupted = False
+        stop_sent = False
+        try:
+            for c in children:
+                c.start()
+            self._write_processes(children)
+            while not self._ended.is_set():
+                if (self.wall_seconds is not None and not stop_sent
+                        and time.monotonic() - self.wall_start >= self.wall_seconds):
+                    world.proc.terminate()  # the world finishes its tick and sends `end`
+                    stop_sent = True
+                code = world.poll()
+                if code is not None and not self._ended.wait(1.0):
+                    self.failures.append(f"world exited with code {code} before the end "
+                                         f"(see {world.log_path})")
+                    break
+                for rid, c in robots.items():
+                    self._check_robot(rid, c, children)
+                if self.on_update:
+                    self.on_update(self)
+                self._ended.wait(0.05)
+        except KeyboardInterrupt:
+            interrupted = True
+            if world.poll() is None:
+                world.proc.terminate()
+                self._ended.wait(10.0)
+        finally:
+            for c in robots.values():
+                c.stop(timeout=3.0)
+            world_code = world.stop(timeout=15.0)
+            node.close()
+            self._events_file.close()
+        if world_code not in (0, None) and not self.failures and not interrupted:
+            self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
+        summary = build_summary(self, children, interrupted)
+        tmp = rd / "summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2))
+        tmp.replace(rd / "summary.json")
+        self.summary = summary
+        if interrupted:
+            return 130
+        return 1 if self.failures else 0
+
+    def _check_robot(self, rid: str, c: Child, children: list[Child]) -> None:
+        code = c.poll()
+        v = self.views[rid]
+        if code is None or v.failed:
+            return
+        c.exit_codes.append(code)
+        policy = self.sc.robot(rid)
+        if policy.restart == "always" and c.restarts < policy.restart_limit:
+            c.restarts += 1
+            log.warning("robot %s exited with code %s; restarting (%d)", rid, code, c.restarts)
+            c.argv = _with_restarts(c.argv, c.restarts)
+            c.start()
+            self._record_restart(c, rid, code)
+            self._write_processes(children)
+        else:
+            v.failed = True
+            v.state = "failed"
+            self.failures.append(f"robot {rid} exited with code {code} (see {c.log_path})")
+
+
+def _with_restarts(argv: list[str], n: int) -> list[str]:
+    """The robot's argv with `--restarts n` (so its status reports how often it was restarted)."""
+    if "--restarts" in argv:
+        i = argv.index("--restarts")
+        return [*argv[:i], "--restarts", str(n), *argv[i + 2:]]
+    return [*argv, "--restarts", str(n)]

@@ -1,0 +1,44 @@
+"""What the robot loop needs of a controller: Perception in, Command out, nothing of Zenoh.
+
+The motivation, strategy and skill layers plug in here later (`controller = "learning"`) as
+another class with the same three methods; the loop in `swarm.robot.process` stays untouched.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from swarm.config import RobotConfig, Scenario
+from swarm.errors import ConfigError
+from swarm.protocol import Command, Perception
+
+
+class Controller(Protocol):
+    """Turns one perception into one command. Pure: no I/O, no clock; time is `perception.t`."""
+
+    name: str
+
+    def step(self, perception: Perception) -> Command:
+        """The command for this perception's tick."""
+        ...
+
+    def state(self) -> str:
+        """A short word for the live table and the status (e.g. "approach")."""
+        ...
+
+    def status_extra(self) -> dict[str, float]:
+        """Numbers for RobotStatus.extra (regions, experience size, ... once layers exist)."""
+        ...
+
+
+def make_controller(scenario: Scenario, robot: RobotConfig,
+                    rng: np.random.Generator) -> Controller:
+    """The controller named by `robot.controller`."""
+    if robot.controller == "scripted":
+        from swarm.robot.scripted import ScriptedController
+
+        return ScriptedController(scenario, robot, rng)
+    raise ConfigError(f"robots.{robot.id}.controller: {robot.controller!r} is not allowed; "
+                      "use 'scripted'")

@@ -1,0 +1,81 @@
+"""The robot process loop: perception from the bus → controller → command on the bus.
+
+This is the only place where a robot's layers meet Zenoh. The loop blocks on its perception
+queue; in realtime mode it skips to the newest perception when it falls behind. Status goes out
+about once per simulated `status_period`. Time is read from `Perception.t` only.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+
+from swarm.bus.node import Node
+from swarm.config import Scenario
+from swarm.protocol import Perception, RobotStatus
+from swarm.robot.controller import make_controller
+from swarm.seeding import robot_rng
+
+log = logging.getLogger(__name__)
+
+
+class RobotProcess:
+    """One robot on the bus."""
+
+    def __init__(self, scenario: Scenario, robot_id: str, node: Node, seed: int,
+                 restarts: int = 0):
+        self.cfg = scenario.robot(robot_id)
+        self.id = robot_id
+        self.node = node
+        index = scenario.robot_ids.index(robot_id)
+        self.controller = make_controller(
+            scenario, self.cfg, robot_rng(seed, len(scenario.robots), index))
+        self.lockstep = scenario.world.clock == "lockstep"
+        keys = node.keys
+        self._perceptions = node.subscribe_queue(keys.perception(robot_id), Perception)
+        self._cmd = node.publisher(keys.cmd(robot_id), lossless=self.lockstep)
+        self._status = node.publisher(keys.status(robot_id), lossless=False)
+        self.restarts = restarts
+        self.deliveries = 0
+        self.ticks = 0
+        self._next_status = 0.0
+        self._last_led = 0.0
+
+    def _next(self, timeout: float) -> Perception | None:
+        try:
+            _, p = self._perceptions.get(timeout=timeout)
+        except queue.Empty:
+            return None
+        if not self.lockstep:  # realtime: act on the newest perception only
+            while True:
+                try:
+                    _, p = self._perceptions.get_nowait()
+                except queue.Empty:
+                    break
+        return p
+
+    def handle(self, p: Perception) -> None:
+        """Run the controller on one perception and publish its command (and status)."""
+        cmd = self.controller.step(p)
+        self._cmd.put(cmd)
+        self.ticks += 1
+        self._last_led = cmd.led
+        self.deliveries += sum(1 for e in p.events if e.kind == "delivered" and e.robot == self.id)
+        if p.t >= self._next_status:
+            self._next_status = p.t + self.cfg.status_period
+            self._status.put(RobotStatus(
+                id=self.id, tick=p.tick, t=p.t, controller=self.controller.name,
+                state=self.controller.state(), deliveries=self.deliveries, led=cmd.led,
+                dropped=self.node.drops.total, restarts=self.restarts,
+                extra=self.controller.status_extra()))
+
+    def run(self, stop: threading.Event) -> None:
+        """Serve perceptions until `stop` is set."""
+        # Subscribed above, before the token: the world's first perception cannot be missed.
+        self.node.declare_alive("robot", self.id)
+        log.info("robot %s alive (%s controller)", self.id, self.controller.name)
+        while not stop.is_set():
+            p = self._next(0.2)
+            if p is not None:
+                self.handle(p)

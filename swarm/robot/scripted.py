@@ -1,0 +1,158 @@
+"""Hand-written skills that deliver objects: the thesis' "manual skills" (§7.4, §8.6.1).
+
+Skills: turn towards and approach the nearest free object, seize it between the jaws, push it
+(held in the closed gripper) to the chosen base, and back off and turn when blocked or after a
+delivery. Each skill is a small pure function of the perception returning a motor vector, so the
+learning controller can later use them as its action set. The controller is a state machine over
+them; randomness (which way to turn when stuck) comes from the robot's own generator.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarm.config import RobotConfig, Scenario
+from swarm.protocol import Command, Perception, SeenBase, SeenObject
+
+STUCK_TICKS = 25
+"""Ticks of bumper contact without motion before the robot backs off."""
+BACKOFF_TICKS = 12
+"""Ticks spent reversing (then as many turning) when backing off."""
+
+
+def _clip(v: float) -> float:
+    return max(-1.0, min(1.0, v))
+
+
+def steer_to(x: float, y: float, *, gain: float = 2.0, slow_within: float = 0.0) -> tuple[float, float]:
+    """Motor vector that turns towards the robot-centric point (x, y) and drives when aligned."""
+    angle = math.atan2(y, x)
+    turn = _clip(gain * angle)
+    align = max(0.0, math.cos(angle)) ** 4 if abs(angle) < 1.0 else 0.0
+    dist = math.hypot(x, y)
+    forward = align * (min(1.0, dist / slow_within) if slow_within > 0 else 1.0)
+    return (_clip(forward), turn)
+
+
+def nearest_free_object(p: Perception, exclude: set[int] = frozenset()) -> SeenObject | None:
+    """The nearest seen object that no other seen robot is nearer to (and not excluded)."""
+    best, best_d = None, math.inf
+    for o in p.objects:
+        if o.id in exclude:
+            continue
+        d = math.hypot(o.x, o.y)
+        if any(math.hypot(o.x - r.x, o.y - r.y) < d * 0.8 for r in p.robots):
+            continue
+        if d < best_d:
+            best, best_d = o, d
+    return best
+
+
+class ScriptedController:
+    """State machine over the hand-made skills: search, approach, grasp, carry, backoff."""
+
+    name = "scripted"
+
+    def __init__(self, scenario: Scenario, robot: RobotConfig, rng: np.random.Generator):
+        self.rng = rng
+        m = robot.morphology
+        self.front = m.chassis[0] / 2
+        self.jaw_depth = m.gripper_length
+        self.half_span = m.gripper_span / 2
+        self.base_value = {b.id: b.value for b in scenario.world.bases}
+        self.target_rule = robot.target_base
+        self._state = "search"
+        self._timer = 0
+        self._stuck = 0
+        self._turn_dir = 1.0
+        self._grip = False
+        self._target: int | None = None
+        self._search_ticks = 0
+
+    def state(self) -> str:
+        return self._state
+
+    def status_extra(self) -> dict[str, float]:
+        return {}
+
+    # --------------------------------------------------------------------- skills
+
+    def _in_jaws(self, o: SeenObject) -> bool:
+        return (self.front - 0.05 <= o.x <= self.front + self.jaw_depth + o.width / 2
+                and abs(o.y) < self.half_span - o.width / 4)
+
+    def _choose_base(self, p: Perception) -> SeenBase | None:
+        if not p.bases:
+            return None
+        if self.target_rule == "nearest":
+            return min(p.bases, key=lambda b: math.hypot(b.x, b.y))
+        if self.target_rule == "best":
+            return max(p.bases, key=lambda b: (self.base_value.get(b.id, 0.0),
+                                               -math.hypot(b.x, b.y)))
+        return next((b for b in p.bases if b.id == self.target_rule), None)
+
+    # ---------------------------------------------------------------- state machine
+
+    def _to(self, state: str, timer: int = 0) -> None:
+        self._state, self._timer = state, timer
+
+    def step(self, p: Perception) -> Command:
+        me = p.self_state
+        delivered = any(e.kind == "delivered" for e in p.events)
+        moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
+        self._stuck = self._stuck + 1 if me.bumper and not moving else 0
+        if delivered and self._state != "backoff":
+            self._grip = False
+            self._to("backoff", 2 * BACKOFF_TICKS)
+        elif self._stuck > STUCK_TICKS and self._state != "backoff":
+            self._grip = False
+            self._stuck = 0
+            self._turn_dir = 1.0 if self.rng.random() < 0.5 else -1.0
+            self._to("backoff", 2 * BACKOFF_TICKS)
+        motor = self._act(p)
+        return Command(tick=p.tick, motor=motor, grip=self._grip, lift=False, led=0.0)
+
+    def _act(self, p: Perception) -> tuple[float, float]:
+        me = p.self_state
+        if self._state == "backoff":
+            self._timer -= 1
+            if self._timer <= 0:
+                self._to("search")
+            return (-0.6, 0.0) if self._timer >= BACKOFF_TICKS else (0.0, self._turn_dir)
+
+        if self._state == "carry":
+            if me.gripper != "holding":  # lost it: open and go again
+                self._grip = False
+                self._to("search")
+                return (0.0, 0.0)
+            base = self._choose_base(p)
+            if base is None:
+                return (0.3, 0.5)
+            return steer_to(base.x, base.y, gain=1.5)
+
+        if self._state == "grasp":
+            self._timer -= 1
+            if me.gripper == "holding":
+                self._to("carry")
+                return (0.0, 0.0)
+            if self._timer <= 0:  # closed on nothing: open and approach again
+                self._grip = False
+                self._to("backoff", BACKOFF_TICKS + 3)
+            return (0.0, 0.0)
+
+        obj = nearest_free_object(p)
+        if obj is None:
+            self._to("search")
+            self._search_ticks += 1
+            # turn on the spot, now and then drive a little to see elsewhere
+            return (0.5, 0.2) if (self._search_ticks // 40) % 2 else (0.0, 0.8)
+        self._search_ticks = 0
+        if self._in_jaws(obj):
+            self._grip = True
+            self._to("grasp", 5)
+            return (0.0, 0.0)
+        self._to("approach")
+        # aim at the point where the object sits in the middle of the jaws
+        return steer_to(obj.x - self.front, obj.y, gain=2.5, slow_within=0.4)

@@ -1,0 +1,189 @@
+"""The world process: runs the `Simulation` on the bus under the lockstep or realtime clock.
+
+Lockstep (DESIGN.md, "Time"): publish `Perception(k)` to every live robot, wait for each one's
+`Command(k)` until `lockstep_deadline` (a robot that misses it keeps its last command and a `late`
+event is recorded), advance one control period, go to k + 1. Realtime: step at wall-clock pace and
+apply the latest command of each robot. The world waits at start until every configured robot
+is alive; a robot whose liveliness token disappears is frozen until it comes back. Commands for
+ids not in the scenario are ignored and counted. Zenoh callbacks only record what arrived;
+PyBullet is touched from the main thread alone.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from pathlib import Path
+
+from swarm.bus.node import Node
+from swarm.config import Scenario
+from swarm.errors import StartupError
+from swarm.protocol import Command, WorldEvent
+from swarm.seeding import world_rng
+
+log = logging.getLogger(__name__)
+
+
+class WorldProcess:
+    """Wires a Simulation to the bus; `run()` until the stop rule or `stop()`."""
+
+    def __init__(self, scenario: Scenario, node: Node, seed: int,
+                 sim_seconds: float | None = None, run_dir: Path | None = None):
+        from world.sim import Simulation  # heavy import, only in the world process
+
+        self.sc = scenario
+        self.node = node
+        self.keys = node.keys
+        self.sim = Simulation(scenario, world_rng(seed, len(scenario.robots)))
+        self.sim_seconds = sim_seconds
+        self.run_dir = run_dir
+        self.lockstep = scenario.world.clock == "lockstep"
+        self._cond = threading.Condition()
+        self._stop = threading.Event()
+        self._latest: dict[str, Command] = {}
+        self._alive: set[str] = set()
+        self._changes: list[tuple[str, bool]] = []
+        self._frozen: set[str] = set()
+        self.unknown_cmds = 0
+        self.late = 0
+        self.deliveries = 0
+        ids = set(self.sim.robot_ids)
+        self._ids = ids
+        self._perc_pubs = {r: node.publisher(self.keys.perception(r), lossless=self.lockstep)
+                           for r in self.sim.robot_ids}
+        self._events_pub = node.publisher(self.keys.events(), lossless=True)
+        self._truth_pub = node.publisher(self.keys.truth(), lossless=False)
+        node.subscribe(self.keys.all_cmds(), Command, self._on_cmd)
+        node.watch_alive(self.keys.all_alive("robot"), self._on_alive)
+
+    # ------------------------------------------------------------- zenoh threads
+
+    def _on_cmd(self, key: str, cmd: Command) -> None:
+        rid = self.keys.robot_of(key)
+        with self._cond:
+            if rid not in self._ids:
+                self.unknown_cmds += 1
+                return
+            self._latest[rid] = cmd
+            self._cond.notify_all()
+
+    def _on_alive(self, role: str, rid: str, present: bool) -> None:
+        with self._cond:
+            if rid not in self._ids:
+                return
+            if present:
+                self._alive.add(rid)
+            else:
+                self._alive.discard(rid)
+            self._changes.append((rid, present))
+            self._cond.notify_all()
+
+    # ---------------------------------------------------------------- main thread
+
+    def stop(self) -> None:
+        """Ask the loop to finish after the current tick (signal-safe)."""
+        self._stop.set()
+        with self._cond:
+            self._cond.notify_all()
+
+    def _emit(self, ev: WorldEvent) -> None:
+        if ev.kind == "delivered":
+            self.deliveries += 1
+        self._events_pub.put(WorldEvent(ev.kind, ev.tick, ev.t, ev.robot, ev.object, ev.base,
+                                        time.time(), ev.detail))
+
+    def _wait_for_robots(self) -> None:
+        deadline = time.monotonic() + self.sc.world.start_timeout
+        with self._cond:
+            while self._alive != self._ids:
+                left = deadline - time.monotonic()
+                if left <= 0 or self._stop.is_set():
+                    missing = ", ".join(sorted(self._ids - self._alive))
+                    raise StartupError(
+                        f"robots not alive after {self.sc.world.start_timeout:g} s: {missing} "
+                        "(start them with `swarm robot CONFIG --id ID`)")
+                self._cond.wait(min(left, 0.2))
+            self._changes.clear()
+
+    def _apply_liveliness(self) -> None:
+        with self._cond:
+            changes, self._changes = self._changes, []
+        for rid, present in changes:
+            if present and rid in self._frozen:
+                self._frozen.discard(rid)
+                self.sim.unfreeze(rid)
+                self._latest.pop(rid, None)
+                self._emit(WorldEvent("robot_joined", self.sim.tick, self.sim.t, robot=rid))
+            elif not present and rid not in self._frozen:
+                self._frozen.add(rid)
+                self.sim.freeze(rid)
+                self._emit(WorldEvent("robot_lost", self.sim.tick, self.sim.t, robot=rid))
+
+    def _collect_lockstep(self, tick: int) -> None:
+        deadline = time.monotonic() + self.sc.world.lockstep_deadline
+        with self._cond:
+            while not self._stop.is_set():
+                waiting = [r for r in self._alive
+                           if r not in self._frozen and self._latest.get(r, _NONE).tick < tick]
+                if not waiting:
+                    break
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    for r in sorted(waiting):
+                        self.late += 1
+                        self._emit(WorldEvent("late", tick, self.sim.t, robot=r))
+                    break
+                self._cond.wait(left)
+
+    def run(self) -> dict[str, float]:
+        """Run until the stop rule; returns the counters also sent in the `end` event."""
+        self.node.declare_alive("world", "world")
+        self._wait_for_robots()
+        wall0 = time.monotonic()
+        period = self.sc.world.control_period
+        self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
+        while not self._stop.is_set():
+            if self.sim_seconds is not None and self.sim.t >= self.sim_seconds - 1e-9:
+                break
+            self._apply_liveliness()
+            tick = self.sim.tick
+            for rid, perc in self.sim.perceptions().items():
+                if rid not in self._frozen:
+                    self._perc_pubs[rid].put(perc)
+            if self.lockstep:
+                self._collect_lockstep(tick)
+            with self._cond:
+                latest = dict(self._latest)
+            for rid, cmd in latest.items():
+                if rid not in self._frozen:
+                    self.sim.apply(rid, cmd)
+            for ev in self.sim.step():
+                self._emit(ev)
+            if self.sim.tick % self.sc.world.truth_every == 0:
+                self._truth_pub.put(self.sim.truth())
+            if not self.lockstep:
+                ahead = wall0 + self.sim.tick * period - time.monotonic()
+                if ahead > 0:
+                    self._stop.wait(ahead)
+        wall = time.monotonic() - wall0
+        self.wall_seconds = wall
+        # Only simulated quantities here: events.jsonl keeps wall-clock values in `wall` alone.
+        counters = {
+            "ticks": float(self.sim.tick), "sim_seconds": self.sim.t, "late": float(self.late),
+            "dropped": float(self.node.drops.total), "unknown_cmds": float(self.unknown_cmds),
+            "deliveries": float(self.deliveries),
+        }
+        if self.run_dir is not None:
+            try:
+                self.sim.render_png(self.run_dir / "arena.png")
+            except Exception:
+                log.exception("rendering the arena failed")
+        self._emit(WorldEvent("end", self.sim.tick, self.sim.t, detail=counters))
+        return counters
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+_NONE = Command(tick=-1)
