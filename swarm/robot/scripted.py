@@ -37,13 +37,13 @@ def steer_to(x: float, y: float, *, gain: float = 2.0, slow_within: float = 0.0)
 
 
 def nearest_free_object(p: Perception, exclude: set[int] = frozenset()) -> SeenObject | None:
-    """The nearest seen object that no other seen robot is nearer to (and not excluded)."""
+    """The nearest seen object that no other seen robot is at (within 0.5 m and nearer than us)."""
     best, best_d = None, math.inf
     for o in p.objects:
         if o.id in exclude:
             continue
         d = math.hypot(o.x, o.y)
-        if any(math.hypot(o.x - r.x, o.y - r.y) < d * 0.8 for r in p.robots):
+        if any(math.hypot(o.x - r.x, o.y - r.y) < min(0.5, 0.8 * d) for r in p.robots):
             continue
         if d < best_d:
             best, best_d = o, d

@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+import numpy as np
+
+from swarm import config
+from swarm.protocol import Perception, SeenBase, SeenObject, SeenRobot, SelfState, WorldEvent
+from swarm.robot.scripted import ScriptedController, nearest_free_object, steer_to
+
+SC = config.from_dict({
+    "world": {"bases": [{"id": "low", "position": [1.0, 1.0], "value": 20.0},
+                        {"id": "high", "position": [-3.0, 3.0], "value": 10000.0}]},
+    "robots": [{"id": "r1", "target_base": "best"}]})
+
+
+def obj(x, y, i=0):
+    return SeenObject(i, "cylinder", 0.12, 0.18, 1.0, 0.6, x, y, 0.09, 0.0)
+
+
+def perc(tick=0, objects=(), robots=(), gripper="open", events=(), bumper=False, v=0.0):
+    return Perception(tick, tick * 0.1, SelfState(v, 0.0, gripper, False, bumper,
+                                                   0 if gripper == "holding" else -1),
+                      objects=tuple(objects),
+                      bases=(SeenBase("low", 1.0, 0.2, 0.5), SeenBase("high", -2.0, 3.0, 0.5)),
+                      robots=tuple(robots), events=tuple(events))
+
+
+def controller():
+    return ScriptedController(SC, SC.robots[0], np.random.default_rng(0))
+
+
+def test_steer_to_turns_towards_the_side_of_the_target():
+    fwd, turn = steer_to(1.0, 0.0)
+    assert fwd == 1.0 and turn == 0.0
+    assert steer_to(0.0, 1.0)[1] > 0  # left is positive yaw
+    assert steer_to(0.0, -1.0)[1] < 0
+    assert steer_to(-1.0, 0.1)[0] == 0.0  # behind: turn on the spot
+
+
+def test_nearest_free_object_skips_objects_another_robot_is_at():
+    p = perc(objects=[obj(1.0, 0.0, 0), obj(2.0, 0.0, 1)], robots=[SeenRobot("r2", 1.1, 0.0, 0, 0, 0)])
+    assert nearest_free_object(p).id == 1
+
+
+def test_approach_then_grip_then_carry_to_the_best_base():
+    c = controller()
+    cmd = c.step(perc(0, [obj(1.5, 0.6)]))
+    assert c.state() == "approach" and cmd.motor[1] > 0 and not cmd.grip
+    front = SC.robots[0].morphology.chassis[0] / 2
+    cmd = c.step(perc(1, [obj(front + 0.05, 0.0)]))
+    assert cmd.grip and c.state() == "grasp"
+    c.step(perc(2, [obj(front + 0.05, 0.0)], gripper="holding"))
+    assert c.state() == "carry"
+    cmd = c.step(perc(3, [obj(front + 0.05, 0.0)], gripper="holding"))
+    assert cmd.grip and cmd.motor[1] > 0  # "high" base is to the left-front
+
+
+def test_delivery_makes_it_open_and_back_off():
+    c = controller()
+    c._state = "carry"
+    ev = WorldEvent("delivered", 5, 0.5, "r1", 0, "high")
+    cmd = c.step(perc(5, gripper="holding", events=[ev]))
+    assert c.state() == "backoff" and not cmd.grip and cmd.motor[0] < 0
+
+
+def test_stuck_against_something_backs_off():
+    c = controller()
+    for k in range(40):
+        cmd = c.step(perc(k, [obj(2.0, 0.0)], bumper=True, v=0.0))
+    assert c.state() == "backoff" or cmd.motor[0] <= 0
+
+
+def test_nothing_in_sight_searches():
+    c = controller()
+    cmd = c.step(perc(0))
+    assert c.state() == "search" and cmd.motor[1] != 0.0

@@ -1,0 +1,88 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from swarm import config
+from swarm.errors import ConfigError
+
+CONFIGS = Path(__file__).parent.parent / "configs"
+
+
+def minimal(**robot) -> dict:
+    return {"world": {"bases": [{"id": "y", "position": [1.0, 1.0]}]},
+            "robots": [{"id": "r1", **robot}]}
+
+
+@pytest.mark.parametrize("name", ["ctf1", "ctf3", "ctf5"])
+def test_shipped_configs_load(name):
+    sc = config.load(CONFIGS / f"{name}.toml")
+    assert sc.robots and sc.world.bases
+
+
+def test_ctf3_values_follow_thesis():
+    sc = config.load(CONFIGS / "ctf3.toml")
+    assert {b.id: b.value for b in sc.world.bases} == {"red": 20, "yellow": 20, "black": 10000}
+
+
+def test_groups_expand():
+    sc = config.from_dict({"robots": [{"id": "r", "count": 3}, {"id": "x"}]})
+    assert sc.robot_ids == ("r1", "r2", "r3", "x")
+
+
+def test_defaults_follow_thesis():
+    sc = config.from_dict(minimal())
+    assert sc.world.physics_hz == 240 and sc.world.control_period == 0.1
+    m = sc.robots[0].morphology
+    assert 0.03 <= m.motor_speed <= 0.2 and 0.3 <= m.motor_power <= 6.0  # Tab. 9.2
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"robots": [{"id": "r1", "speed": 1}]}, "unknown key robots[0].speed; allowed keys here:"),
+    ({"robots": [{"id": "r1"}], "wrld": {}}, "unknown key wrld"),
+    ({"robots": [{"id": "r1", "controller": "magic"}]},
+     "robots[0].controller: 'magic' is not allowed; use one of 'scripted'"),
+    ({"robots": [{"id": "r1", "morphology": {"motor_power": 0}}]},
+     "robots[0].morphology.motor_power: 0.0 is out of range"),
+    ({"robots": [{"id": "r1"}], "world": {"clock": "fast"}},
+     "world.clock: 'fast' is not allowed; use one of 'lockstep' | 'realtime'"),
+    ({"robots": [{"id": "r1"}], "world": {"physics_hz": "fast"}},
+     "world.physics_hz: expected a number"),
+    ({"robots": [{"id": "r1", "position": [1.0]}]}, "robots[0].position: expected 2 values"),
+    ({"robots": [{"id": "r1"}, {"id": "r1"}]}, "duplicate id 'r1'"),
+    ({"robots": [{"id": "r 1"}]}, "robots.id: 'r 1' is not allowed"),
+    ({"robots": []}, "at least one [[robots]]"),
+    ({"robots": [{"id": "r1", "target_base": "pink"}]}, "target_base: 'pink' is not allowed"),
+    ({"robots": [{"id": "r1"}], "world": {"bases": [{"id": "b", "position": [9.0, 0.0]}]}},
+     "outside the arena"),
+    ({"robots": [{"id": "r1"}], "world": {"bases": [{"position": [0.0, 0.0]}]}},
+     "missing required key world.bases[0].id"),
+])
+def test_bad_values_name_the_key(data, message):
+    with pytest.raises(ConfigError) as e:
+        config.from_dict(data)
+    assert message in str(e.value)
+
+
+def test_unknown_robot_id():
+    sc = config.from_dict(minimal())
+    with pytest.raises(ConfigError, match="unknown robot id 'r9'; this scenario has: r1"):
+        sc.robot("r9")
+
+
+def test_resolved_config_round_trips(tmp_path):
+    sc = config.load(CONFIGS / "ctf3.toml")
+    path = tmp_path / "resolved.toml"
+    path.write_text(config.dumps_toml(config.to_dict(sc)))
+    again = config.load(path)
+    assert again == sc
+
+
+def test_bad_toml_and_missing_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[world\n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        config.load(bad)
+    with pytest.raises(ConfigError, match="config file not found"):
+        config.load(tmp_path / "nope.toml")
