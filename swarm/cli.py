@@ -234,6 +234,7 @@ def robot(
     listen: ListenOpt = None,
     seed: SeedOpt = None,
     restarts: Annotated[int, typer.Option(help="How often this robot was restarted.")] = 0,
+    realtime: Annotated[bool, typer.Option(help="The world runs in realtime mode.")] = False,
     zenoh_config: ZenohCfgOpt = None,
 ) -> None:
     """Run one robot process, connected to a router."""
@@ -241,7 +242,7 @@ def robot(
     from swarm.robot.process import RobotProcess
 
     _process_logging(f"robot-{id}")
-    sc = _load(config, seed)
+    sc = _load(config, seed, realtime)
     sc.robot(id)  # unknown id: one clear line before touching the bus
     stop = threading.Event()
     _stop_on_signals(stop.set)
@@ -316,11 +317,12 @@ def bench_world(
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
 ) -> None:
     """Physics and perception only (no bus): ticks per second and real-time factor."""
+    counts = _counts(robots)
     for k, v in {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}.items():
         os.environ.setdefault(k, v)
     from world.bench import bench_world as run
 
-    _bench_output(run(_counts(robots), seconds=seconds), json_file, "world: physics + perception")
+    _bench_output(run(counts, seconds=seconds), json_file, "world: physics + perception")
 
 
 @bench_app.command("fleet")
@@ -332,10 +334,11 @@ def bench_fleet(
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
 ) -> None:
     """Lockstep fleets of scripted robots as real processes: ticks per second and real-time factor."""
+    counts = _counts(robots)
     from swarm.fleet.bench import bench_fleet as run
 
     sc = cfgmod.load(config)
-    _bench_output(run(sc, _counts(robots), sim_seconds=sim_seconds), json_file,
+    _bench_output(run(sc, counts, sim_seconds=sim_seconds), json_file,
                   f"fleet: {sc.scenario.name}, lockstep")
 
 

@@ -1,0 +1,66 @@
+"""Helpers for tests that start real fleets: `swarm up` as a subprocess, a client on its router."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from swarm.bus.session import free_tcp_endpoint
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIGS = ROOT / "configs"
+ENV = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def swarm(*args: str, **kw) -> subprocess.CompletedProcess:
+    """Run the CLI to completion."""
+    return subprocess.run([sys.executable, "-m", "swarm", *args], capture_output=True, text=True,
+                          env=ENV, cwd=ROOT, timeout=kw.pop("timeout", 240), **kw)
+
+
+def swarm_bg(*args: str) -> subprocess.Popen:
+    """Start the CLI in the background."""
+    return subprocess.Popen([sys.executable, "-m", "swarm", *args], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=ENV, cwd=ROOT)
+
+
+def events(run_dir: Path) -> list[dict]:
+    return [json.loads(line) for line in (run_dir / "events.jsonl").read_text().splitlines()]
+
+
+def without_wall(evs: list[dict]) -> list[dict]:
+    return [{k: v for k, v in e.items() if k != "wall"} for e in evs]
+
+
+def summary(run_dir: Path) -> dict:
+    return json.loads((run_dir / "summary.json").read_text())
+
+
+@pytest.fixture
+def endpoint() -> str:
+    return free_tcp_endpoint()
+
+
+class Waiter:
+    """Collects messages from a zenoh handler thread; wait(pred) blocks until one matches."""
+
+    def __init__(self) -> None:
+        self.items: list = []
+        self._cond = threading.Condition()
+
+    def __call__(self, *item) -> None:
+        with self._cond:
+            self.items.append(item)
+            self._cond.notify_all()
+
+    def wait(self, pred, timeout: float = 60.0):
+        with self._cond:
+            ok = self._cond.wait_for(lambda: any(pred(*i) for i in self.items), timeout)
+        assert ok, f"nothing matched within {timeout} s; got {self.items[-5:]}"
+        return next(i for i in self.items if pred(*i))

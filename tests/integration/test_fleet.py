@@ -1,0 +1,157 @@
+"""Whole fleets as real processes: embedded router, PyBullet world, one process per robot."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import time
+
+import pytest
+
+from swarm.bus.node import Node
+from swarm.bus.session import SessionSpec
+from swarm.protocol import Command, Perception, RobotStatus, WorldEvent
+from tests.integration.conftest import (
+    CONFIGS,
+    Waiter,
+    events,
+    summary,
+    swarm,
+    swarm_bg,
+    without_wall,
+)
+
+pytestmark = pytest.mark.integration
+
+CTF1 = str(CONFIGS / "ctf1.toml")
+
+
+@pytest.fixture(scope="module")
+def clean_run(tmp_path_factory):
+    """ctf1, seed 3, 90 simulated seconds in lockstep, no disturbance."""
+    rd = tmp_path_factory.mktemp("clean")
+    r = swarm("up", CTF1, "--seed", "3", "--sim-seconds", "90", "--run-dir", str(rd), "--quiet")
+    assert r.returncode == 0, r.stdout + r.stderr
+    return rd, r
+
+
+def test_scripted_robot_delivers_within_bounded_time(clean_run):
+    rd, r = clean_run
+    delivered = [e for e in events(rd) if e["kind"] == "delivered"]
+    assert delivered, "no delivery within 90 simulated seconds"
+    assert delivered[0]["robot"] == "r1" and delivered[0]["base"] == "yellow"
+    s = summary(rd)
+    assert s["completed"] and s["deliveries"]["total"] == len(delivered)
+    assert s["deliveries"]["per_base"]["yellow"] == len(delivered)
+    assert abs(s["sim_seconds"] - 90.0) < 1e-6 and s["ticks"] == 900
+    assert (rd / "arena.png").stat().st_size > 1000
+    assert (rd / "config.toml").exists() and (rd / "logs" / "robot-r1.log").exists()
+    assert "deliveries:" in r.stdout and str(rd / "summary.json") in r.stdout
+
+
+def test_same_seed_gives_identical_events(clean_run, tmp_path):
+    rd, _ = clean_run
+    r = swarm("up", CTF1, "--seed", "3", "--sim-seconds", "90", "--run-dir", str(tmp_path),
+              "--quiet")
+    assert r.returncode == 0, r.stderr
+    a, b = without_wall(events(rd)), without_wall(events(tmp_path))
+    assert len(a) > 3
+    assert a == b
+
+
+def test_other_seed_gives_other_events(clean_run, tmp_path):
+    rd, _ = clean_run
+    r = swarm("up", CTF1, "--seed", "4", "--sim-seconds", "90", "--run-dir", str(tmp_path),
+              "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert without_wall(events(rd)) != without_wall(events(tmp_path))
+
+
+def test_sigkilled_robot_is_restarted(tmp_path, endpoint):
+    proc = swarm_bg("up", CTF1, "--seed", "3", "--wall-seconds", "12", "--run-dir", str(tmp_path),
+                    "--listen", endpoint, "--quiet")
+    try:
+        statuses = Waiter()
+        with Node(SessionSpec(mode="client", connect=(endpoint,)), "ctf1") as node:
+            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+            statuses.wait(lambda k, st: st.restarts == 0)
+            # `swarm status` sees the live fleet through the same router
+            st = swarm("status", "--connect", endpoint, "--fleet", "ctf1")
+            assert st.returncode == 0, st.stderr
+            assert "world" in st.stdout and "r1" in st.stdout
+            pid = json.loads((tmp_path / "processes.json").read_text())["r1"]["pid"]
+            killed_at = time.time()
+            os.kill(pid, signal.SIGKILL)
+            statuses.wait(lambda k, st: st.restarts == 1)  # the new process is running
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    evs = events(tmp_path)
+    restart = [e for e in evs if e["kind"] == "restart"]
+    assert len(restart) == 1 and restart[0]["robot"] == "r1"
+    assert restart[0]["detail"]["exit_code"] == -signal.SIGKILL
+    assert restart[0]["wall"] - killed_at < 1.0, "supervisor noticed the death too late"
+    kinds = [e["kind"] for e in evs if e["robot"] == "r1"]
+    assert "robot_lost" in kinds and "robot_joined" in kinds
+    assert kinds.index("robot_lost") < kinds.index("robot_joined")
+    s = summary(tmp_path)
+    assert s["completed"] and s["restarts"]["r1"] == 1
+
+
+def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, endpoint):
+    """Garbage on a cmd key and a perception key: dropped and counted; the run is unchanged."""
+    rd, _ = clean_run
+    proc = swarm_bg("up", CTF1, "--seed", "3", "--wall-seconds", "10", "--run-dir", str(tmp_path),
+                    "--listen", endpoint, "--quiet")
+    bad = [b"\xc1", b"not msgpack at all",
+           bytes.fromhex("82a474797065a3636d64a17602"),  # {"type": "cmd", "v": 2}
+           bytes.fromhex("81a474797065c0")]  # {"type": nil}
+    try:
+        statuses = Waiter()
+        with Node(SessionSpec(mode="client", connect=(endpoint,)), "ctf1") as node:
+            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+            statuses.wait(lambda k, st: True)
+            cmd_pub = node.publisher(node.keys.cmd("r1"), lossless=True)
+            perc_pub = node.publisher(node.keys.perception("r1"), lossless=True)
+            ghost = node.publisher(node.keys.cmd("ghost"), lossless=True)
+            for payload in bad:
+                cmd_pub.put_raw(payload)
+                perc_pub.put_raw(payload)
+            ghost.put(Command(tick=0))
+            statuses.wait(lambda k, st: st.dropped == len(bad))
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    s = summary(tmp_path)
+    assert s["dropped_messages"]["world"] == len(bad)
+    assert s["dropped_messages"]["robots"]["r1"] == len(bad)
+    assert s["dropped_messages"]["unknown_robot_cmds"] == 1
+    assert s["restarts"]["r1"] == 0 and s["late_commands"]["total"] == 0
+    # Same seed in lockstep: the disturbed run's events equal the clean run's up to its end.
+    clean = [e for e in without_wall(events(rd)) if e["kind"] != "end"]
+    horizon = max(e["tick"] for e in clean)
+    disturbed = [e for e in without_wall(events(tmp_path))
+                 if e["kind"] != "end" and e["tick"] <= horizon]
+    assert s["ticks"] > horizon, "the disturbed run was too short to compare"
+    assert disturbed == clean
+    assert "dropped malformed message on swarm/ctf1/robot/r1/cmd" in \
+        (tmp_path / "logs" / "world.log").read_text()
+
+
+def test_three_base_fleet_runs(tmp_path):
+    r = swarm("up", str(CONFIGS / "ctf3.toml"), "--sim-seconds", "30", "--run-dir", str(tmp_path),
+              "--quiet")
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = summary(tmp_path)
+    assert set(s["deliveries"]["per_robot"]) == {"r1", "r2", "r3", "r4", "b1", "b2"}
+    assert s["ticks"] == 300 and s["late_commands"]["total"] == 0
+    starts = [e for e in events(tmp_path) if e["kind"] == "start"]
+    assert starts and starts[0]["detail"]["robots"] == 6
+
+
+_ = (Perception, WorldEvent)

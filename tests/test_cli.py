@@ -1,0 +1,65 @@
+"""CLI user errors: one line, exit code 2 (no fleet is started)."""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from swarm.cli import app
+
+CONFIGS = Path(__file__).parent.parent / "configs"
+runner = CliRunner()
+
+
+def one_line_error(result, fragment: str) -> None:
+    assert result.exit_code == 2, result.output
+    lines = [line for line in result.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], lines
+
+
+def test_missing_config():
+    one_line_error(runner.invoke(app, ["up", "nope.toml"]), "config file not found: nope.toml")
+
+
+def test_bad_config_value(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[world]\nclock = "fast"\n[[robots]]\nid = "r1"\n')
+    one_line_error(runner.invoke(app, ["up", str(bad)]), "world.clock: 'fast' is not allowed")
+
+
+def test_unknown_robot_id():
+    one_line_error(runner.invoke(app, ["robot", str(CONFIGS / "ctf1.toml"), "--id", "r9"]),
+                   "unknown robot id 'r9'")
+
+
+def test_router_unreachable():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # bound but not listening: nobody answers
+        result = runner.invoke(app, ["robot", str(CONFIGS / "ctf1.toml"), "--id", "r1",
+                                     "--connect", f"tcp/127.0.0.1:{port}"])
+    one_line_error(result, "router unreachable")
+
+
+def test_port_in_use(tmp_path):
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        port = s.getsockname()[1]
+        result = runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--listen",
+                                     f"tcp/127.0.0.1:{port}", "--run-dir", str(tmp_path),
+                                     "--quiet"])
+    one_line_error(result, "address already in use")
+
+
+def test_bad_endpoint_and_both_limits():
+    one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--listen", "7447"]),
+                   "not a Zenoh locator")
+    one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--sim-seconds", "5",
+                                       "--wall-seconds", "5"]), "either --sim-seconds")
+
+
+def test_bad_bench_counts():
+    one_line_error(runner.invoke(app, ["bench", "world", "--robots", "1,x"]), "--robots")
