@@ -35,6 +35,8 @@ ListenOpt = Annotated[list[str] | None, typer.Option(
 SeedOpt = Annotated[int | None, typer.Option("--seed", help="Root seed (default: the config's).")]
 ZenohCfgOpt = Annotated[Path | None, typer.Option(
     "--zenoh-config", help="Standard Zenoh json5 config file, applied first.")]
+ConnectTimeoutOpt = Annotated[float, typer.Option(
+    "--connect-timeout", help="Seconds to keep trying to reach the router.")]
 
 
 def _fail(msg: str, code: int = 2) -> typer.Exit:
@@ -80,13 +82,14 @@ def _stop_on_signals(stop) -> None:
 
 
 def _client_spec(sc: cfgmod.Scenario, connect: list[str] | None, listen: list[str] | None,
-                 zenoh_config: Path | None):
+                 zenoh_config: Path | None, connect_timeout: float = 5.0):
     from swarm.bus.session import SessionSpec
 
     connect_eps = tuple(connect or sc.bus.connect or ("tcp/127.0.0.1:7447",))
     return SessionSpec(mode="client" if not listen else "peer", connect=connect_eps,
                        listen=tuple(listen or ()), multicast_scouting=sc.bus.multicast_scouting,
-                       config_file=str(zenoh_config) if zenoh_config else sc.bus.zenoh_config)
+                       config_file=str(zenoh_config) if zenoh_config else sc.bus.zenoh_config,
+                       connect_timeout=connect_timeout)
 
 
 # --------------------------------------------------------------------------- up
@@ -131,7 +134,7 @@ def up(
     (rd / "logs").mkdir(exist_ok=True)
     logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
-    console = Console(stderr=False)
+    console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
                      listen=listen)
     if quiet or not console.is_terminal:
@@ -207,6 +210,7 @@ def world(
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
     run_dir: Annotated[Path | None, typer.Option(help="Where to write arena.png.")] = None,
     zenoh_config: ZenohCfgOpt = None,
+    connect_timeout: ConnectTimeoutOpt = 5.0,
 ) -> None:
     """Run the world process (PyBullet) of a fleet, connected to a router."""
     from swarm.bus.node import Node
@@ -215,7 +219,8 @@ def world(
     sc = _load(config, seed, realtime)
     from world.process import WorldProcess
 
-    with Node(_client_spec(sc, connect, listen, zenoh_config), sc.bus.fleet) as node:
+    with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
+              sc.bus.fleet) as node:
         wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir)
         _stop_on_signals(wp.stop)
         try:
@@ -236,6 +241,7 @@ def robot(
     restarts: Annotated[int, typer.Option(help="How often this robot was restarted.")] = 0,
     realtime: Annotated[bool, typer.Option(help="The world runs in realtime mode.")] = False,
     zenoh_config: ZenohCfgOpt = None,
+    connect_timeout: ConnectTimeoutOpt = 5.0,
 ) -> None:
     """Run one robot process, connected to a router."""
     from swarm.bus.node import Node
@@ -246,7 +252,8 @@ def robot(
     sc.robot(id)  # unknown id: one clear line before touching the bus
     stop = threading.Event()
     _stop_on_signals(stop.set)
-    with Node(_client_spec(sc, connect, listen, zenoh_config), sc.bus.fleet) as node:
+    with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
+              sc.bus.fleet) as node:
         RobotProcess(sc, id, node, sc.scenario.seed, restarts).run(stop)
 
 
@@ -256,6 +263,7 @@ def status(
     connect: Annotated[str, typer.Option(help="Router endpoint.")] = "tcp/127.0.0.1:7447",
     fleet: Annotated[str, typer.Option(help="Fleet name (the config's bus.fleet).")] = "default",
     wait: Annotated[float, typer.Option(help="Seconds to listen for robot status.")] = 1.5,
+    connect_timeout: ConnectTimeoutOpt = 2.0,
 ) -> None:
     """List the live processes of a fleet (liveliness tokens) and each robot's last status."""
     from rich.console import Console
@@ -266,7 +274,8 @@ def status(
     from swarm.protocol import RobotStatus
 
     statuses: dict = {}
-    with Node(SessionSpec(mode="client", connect=(connect,)), fleet) as node:
+    spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout)
+    with Node(spec, fleet) as node:
         node.subscribe(node.keys.all_status(), RobotStatus,
                        lambda k, st: statuses.__setitem__(st.id, st))
         alive = node.alive_now()

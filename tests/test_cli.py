@@ -39,7 +39,8 @@ def test_router_unreachable():
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]  # bound but not listening: nobody answers
         result = runner.invoke(app, ["robot", str(CONFIGS / "ctf1.toml"), "--id", "r1",
-                                     "--connect", f"tcp/127.0.0.1:{port}"])
+                                     "--connect", f"tcp/127.0.0.1:{port}",
+                                     "--connect-timeout", "0.5"])
     one_line_error(result, "router unreachable")
 
 

@@ -39,6 +39,8 @@ class SessionSpec:
     """Zenoh multicast scouting."""
     config_file: str | None = None
     """Optional standard Zenoh json5 config file, applied first."""
+    connect_timeout: float = 0.0
+    """Seconds a client keeps trying to reach its router before giving up (0: one try)."""
 
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")
@@ -70,6 +72,9 @@ def build_config(spec: SessionSpec) -> zenoh.Config:
         conf.insert_json5("listen/endpoints", json.dumps([check_endpoint(e) for e in spec.listen]))
     if spec.connect:
         conf.insert_json5("connect/endpoints", json.dumps([check_endpoint(e) for e in spec.connect]))
+        if spec.connect_timeout > 0:
+            conf.insert_json5("connect/timeout_ms", json.dumps(int(spec.connect_timeout * 1000)))
+            conf.insert_json5("connect/exit_on_failure", "true")
     conf.insert_json5("scouting/multicast/enabled", json.dumps(spec.multicast_scouting))
     if spec.mode == "router":
         # A router in a test or on a laptop should not try to reach peers it was not told about.

@@ -32,7 +32,8 @@ def steer_to(x: float, y: float, *, gain: float = 2.0, slow_within: float = 0.0)
     turn = _clip(gain * angle)
     align = max(0.0, math.cos(angle)) ** 4 if abs(angle) < 1.0 else 0.0
     dist = math.hypot(x, y)
-    forward = align * (min(1.0, dist / slow_within) if slow_within > 0 else 1.0)
+    # slow down near the target, but keep creeping so that contact is actually made
+    forward = align * (max(0.3, min(1.0, dist / slow_within)) if slow_within > 0 else 1.0)
     return (_clip(forward), turn)
 
 
@@ -80,8 +81,9 @@ class ScriptedController:
     # --------------------------------------------------------------------- skills
 
     def _in_jaws(self, o: SeenObject) -> bool:
-        return (self.front - 0.05 <= o.x <= self.front + self.jaw_depth + o.width / 2
-                and abs(o.y) < self.half_span - o.width / 4)
+        # the world seizes an object whose centre is between the jaws (gripper.between_jaws)
+        return (self.front <= o.x <= self.front + 0.8 * self.jaw_depth
+                and abs(o.y) < self.half_span - o.width / 2)
 
     def _choose_base(self, p: Perception) -> SeenBase | None:
         if not p.bases:
@@ -155,4 +157,5 @@ class ScriptedController:
             return (0.0, 0.0)
         self._to("approach")
         # aim at the point where the object sits in the middle of the jaws
-        return steer_to(obj.x - self.front, obj.y, gain=2.5, slow_within=0.4)
+        return steer_to(obj.x - self.front - 0.4 * self.jaw_depth, obj.y, gain=2.5,
+                        slow_within=0.4)

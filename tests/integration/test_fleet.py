@@ -73,7 +73,8 @@ def test_sigkilled_robot_is_restarted(tmp_path, endpoint):
                     "--listen", endpoint, "--quiet")
     try:
         statuses = Waiter()
-        with Node(SessionSpec(mode="client", connect=(endpoint,)), "ctf1") as node:
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf1") as node:
             node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
             statuses.wait(lambda k, st: st.restarts == 0)
             # `swarm status` sees the live fleet through the same router
@@ -111,7 +112,8 @@ def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, 
            bytes.fromhex("81a474797065c0")]  # {"type": nil}
     try:
         statuses = Waiter()
-        with Node(SessionSpec(mode="client", connect=(endpoint,)), "ctf1") as node:
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf1") as node:
             node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
             statuses.wait(lambda k, st: True)
             cmd_pub = node.publisher(node.keys.cmd("r1"), lossless=True)
