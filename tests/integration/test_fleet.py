@@ -157,3 +157,63 @@ def test_three_base_fleet_runs(tmp_path):
 
 
 _ = (Perception, WorldEvent)
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie still answers kill(0); it is gone for our purpose once it is not running
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_ctrl_c_stops_everything_without_orphans(tmp_path, endpoint):
+    proc = swarm_bg("up", str(CONFIGS / "ctf3.toml"), "--wall-seconds", "120", "--run-dir",
+                    str(tmp_path), "--listen", endpoint, "--quiet")
+    try:
+        statuses = Waiter()
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf3") as node:
+            node.subscribe(node.keys.all_status(), RobotStatus, statuses)
+            for rid in ("r1", "r2", "r3", "r4", "b1", "b2"):
+                statuses.wait(lambda k, st, rid=rid: st.id == rid)
+        pids = [p["pid"] for p in json.loads((tmp_path / "processes.json").read_text()).values()]
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, out + err
+    assert [p for p in pids if _pid_alive(p)] == []
+    s = summary(tmp_path)
+    assert s["interrupted"] and not s["completed"]
+    assert "run interrupted" in out
+
+
+def test_robot_that_may_not_restart_fails_the_run(tmp_path, endpoint):
+    cfg = tmp_path / "never.toml"
+    cfg.write_text((CONFIGS / "ctf1.toml").read_text().replace(
+        'target_base = "yellow"', 'target_base = "yellow"\nrestart = "never"'))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "900", "--run-dir", str(rd), "--listen",
+                    endpoint, "--quiet")
+    try:
+        statuses = Waiter()
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf1") as node:
+            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+            statuses.wait(lambda k, st: True)
+            os.kill(json.loads((rd / "processes.json").read_text())["r1"]["pid"], signal.SIGKILL)
+            out, err = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, out + err
+    s = summary(rd)
+    assert any("robot r1 exited with code -9" in f for f in s["failures"])
+    assert "failure:" in out
