@@ -130,6 +130,8 @@ def up(
     sc = _load(config, seed, realtime)
     seed_v = sc.scenario.seed
     rd = run_dir or Path("runs") / f"{sc.scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    if (rd / "events.jsonl").exists():
+        raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
     rd.mkdir(parents=True, exist_ok=True)
     (rd / "logs").mkdir(exist_ok=True)
     logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,

@@ -64,3 +64,9 @@ def test_bad_endpoint_and_both_limits():
 
 def test_bad_bench_counts():
     one_line_error(runner.invoke(app, ["bench", "world", "--robots", "1,x"]), "--robots")
+
+
+def test_run_dir_with_a_run_is_refused(tmp_path):
+    (tmp_path / "events.jsonl").write_text("")
+    one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--run-dir",
+                                       str(tmp_path)]), "already holds a run")

@@ -12,6 +12,9 @@ friction f on a floor of friction F slides at f·F·m·g; robots see the object'
 Placement (`free_place`) is pure numpy and draws only from the generator it is given, so the
 same seed gives the same places.
 
+Idle objects may sleep (Bullet deactivation, deterministic): it saves about a tenth of the
+physics time; contacts with awake bodies wake them, and a respawn or grasp wakes them explicitly.
+
 Departures: spheres get a small rolling friction so they come to rest instead of rolling for
 ever on the ideal plane (Gazebo/ODE in the thesis has similar damping). Objects' `height` is
 ignored for spheres, whose height is their diameter.
@@ -27,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from swarm.config import ArenaConfig, BaseConfig, ObjectConfig
+from swarm.config import ArenaConfig, BaseConfig, ObjectConfig, Scenario
+from world.body import geometry
 
 log = logging.getLogger(__name__)
 
@@ -67,7 +71,12 @@ class ObjectBody:
     @property
     def footprint(self) -> float:
         """Radius of a circle around the centre that covers the object seen from above."""
-        return self.width / math.sqrt(2.0) if self.shape == "cube" else self.width / 2.0
+        return object_footprint(self.shape, self.width)
+
+
+def object_footprint(shape: str, width: float) -> float:
+    """Radius of a circle covering an upright object of this shape and width from above."""
+    return width / math.sqrt(2.0) if shape == "cube" else width / 2.0
 
 
 def expand_objects(objects: Sequence[ObjectConfig]) -> list[ObjectConfig]:
@@ -132,7 +141,10 @@ def build_object(client: int, index: int, cfg: ObjectConfig, xy: tuple[float, fl
                                   physicsClientId=client)
     body = p.createMultiBody(cfg.mass, col, vis, [xy[0], xy[1], h / 2],
                              p.getQuaternionFromEuler([0, 0, yaw]), physicsClientId=client)
-    dyn = {"lateralFriction": cfg.friction}
+    # objects at rest may sleep (Bullet's deactivation): idle objects then cost no physics time
+    # until something touches them; a teleport or a grasp wakes them explicitly
+    dyn = {"lateralFriction": cfg.friction,
+           "activationState": p.ACTIVATION_STATE_ENABLE_SLEEPING}
     if cfg.shape == "sphere":
         dyn.update(rollingFriction=SPHERE_ROLLING_FRICTION, spinningFriction=SPHERE_ROLLING_FRICTION)
     p.changeDynamics(body, -1, physicsClientId=client, **dyn)
@@ -145,6 +157,13 @@ def place_object(client: int, obj: ObjectBody, xy: tuple[float, float], yaw: flo
     p.resetBasePositionAndOrientation(obj.body, [xy[0], xy[1], obj.rest_z],
                                       p.getQuaternionFromEuler([0, 0, yaw]), physicsClientId=client)
     p.resetBaseVelocity(obj.body, [0, 0, 0], [0, 0, 0], physicsClientId=client)
+    wake(client, obj)
+
+
+def wake(client: int, obj: ObjectBody) -> None:
+    """Wake a (possibly sleeping) object so the solver moves it again."""
+    p.changeDynamics(obj.body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP,
+                     physicsClientId=client)
 
 
 def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius: float,
@@ -181,3 +200,42 @@ def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius
     log.warning("no free place for a disc of radius %.2f m after %d tries; using the least "
                 "crowded one (gap %.3f m)", radius, max_tries, best_gap)
     return best
+
+
+Pose = tuple[float, float, float]
+
+
+def initial_places(scenario: Scenario, rng: np.random.Generator,
+                   base_discs: np.ndarray) -> tuple[list[Pose], list[Pose]]:
+    """Start poses (x, y, yaw in radians) of the robots and of the expanded objects.
+
+    Configured positions are taken first; then robots, then objects, each in config order, get
+    random free places from `rng` (robots may start on a base, objects may not). A robot without
+    a configured yaw gets a random heading; random objects get a random yaw, configured ones 0.
+    """
+    w = scenario.world
+    objects = expand_objects(w.objects)
+    foot = [geometry(r.morphology, w.arena.floor_friction).footprint for r in scenario.robots]
+    obj_foot = [object_footprint(o.shape, o.width) for o in objects]
+    occupied = [(*r.position, f) for r, f in zip(scenario.robots, foot) if r.position is not None]
+    occupied += [(*o.position, f) for o, f in zip(objects, obj_foot) if o.position is not None]
+    robots: list[Pose] = []
+    for r, f in zip(scenario.robots, foot):
+        if r.position is None:
+            x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
+                              avoid_bases=False)
+            occupied.append((x, y, f))
+        else:
+            x, y = r.position
+        yaw = math.radians(r.yaw) if r.yaw is not None else float(rng.uniform(-math.pi, math.pi))
+        robots.append((x, y, yaw))
+    placed: list[Pose] = []
+    for o, f in zip(objects, obj_foot):
+        if o.position is None:
+            x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs)
+            occupied.append((x, y, f))
+            yaw = float(rng.uniform(-math.pi, math.pi))
+        else:
+            (x, y), yaw = o.position, 0.0
+        placed.append((x, y, yaw))
+    return robots, placed

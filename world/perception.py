@@ -142,21 +142,27 @@ def perceive(tick: int, t: float, snap: Snapshot, robot_ids: Sequence[str],
 
     out: dict[str, Perception] = {}
     for i, rid in enumerate(robot_ids):
+        # .tolist() turns a row into Python floats at once, much faster than float() per value
         seen_o: tuple[SeenObject, ...] = ()
         if objects:
+            js = np.flatnonzero(o_seen[i])
             seen_o = tuple(
-                SeenObject(o.id, o.shape, o.width, o.height, o.mass, o.friction,
-                           float(ox[i, j]), float(oy[i, j]), float(oz[i, j]), float(oyaw[i, j]))
-                for j in np.flatnonzero(o_seen[i]) for o in (objects[j],))
+                SeenObject(o.id, o.shape, o.width, o.height, o.mass, o.friction, x, y, z, a)
+                for o, x, y, z, a in zip([objects[j] for j in js], ox[i, js].tolist(),
+                                         oy[i, js].tolist(), oz[i, js].tolist(),
+                                         oyaw[i, js].tolist()))
         seen_b: tuple[SeenBase, ...] = ()
         if bases:
-            seen_b = tuple(SeenBase(bases[j].id, float(bx[i, j]), float(by[i, j]), bases[j].radius)
-                           for j in np.flatnonzero(b_seen[i]))
+            js = np.flatnonzero(b_seen[i])
+            seen_b = tuple(SeenBase(bases[j].id, x, y, bases[j].radius)
+                           for j, x, y in zip(js.tolist(), bx[i, js].tolist(), by[i, js].tolist()))
         seen_r: tuple[SeenRobot, ...] = ()
         if n > 1:
-            seen_r = tuple(SeenRobot(robot_ids[j], float(rx[i, j]), float(ry[i, j]),
-                                     float(rz[i, j]), float(ryaw[i, j]), float(leds[j]))
-                           for j in np.flatnonzero(r_seen[i]))
+            js = np.flatnonzero(r_seen[i])
+            seen_r = tuple(SeenRobot(robot_ids[j], x, y, z, a, float(leds[j]))
+                           for j, x, y, z, a in zip(js.tolist(), rx[i, js].tolist(),
+                                                    ry[i, js].tolist(), rz[i, js].tolist(),
+                                                    ryaw[i, js].tolist()))
         out[rid] = Perception(tick=tick, t=t, self_state=self_states[i], objects=seen_o,
                               bases=seen_b, robots=seen_r, events=tuple(events[i]))
     return out

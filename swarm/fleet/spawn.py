@@ -57,10 +57,15 @@ class Child:
     def pid(self) -> int | None:
         return None if self.proc is None else self.proc.pid
 
-    def stop(self, timeout: float = 5.0) -> int | None:
-        """SIGTERM, then SIGKILL after `timeout`; the exit code."""
+    def stop(self, timeout: float = 5.0, grace: float = 0.0) -> int | None:
+        """Wait `grace` s for it to exit by itself, then SIGTERM, then SIGKILL after `timeout`."""
         if self.proc is None:
             return None
+        if grace > 0:
+            try:
+                self.proc.wait(grace)
+            except subprocess.TimeoutExpired:
+                pass
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGTERM)
             try:

@@ -217,9 +217,14 @@ class Supervisor:
                 world.proc.terminate()
                 self._ended.wait(10.0)
         finally:
+            for c in robots.values():  # all at once, then wait for each
+                if c.poll() is None:
+                    c.proc.terminate()
             for c in robots.values():
                 c.stop(timeout=3.0)
-            world_code = world.stop(timeout=15.0)
+            # after `end` the world exits by itself; a SIGTERM during its interpreter's
+            # teardown would kill it with the default action, so give it time first
+            world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
             node.close()
             self._events_file.close()
         if world_code not in (0, None) and not self.failures and not interrupted:

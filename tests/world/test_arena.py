@@ -1,0 +1,39 @@
+"""Free places and object expansion (world.arena)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swarm.config import ObjectConfig
+from world.arena import PLACE_MARGIN, expand_objects, free_place
+
+
+def test_free_place_avoids_discs_bases_and_walls():
+    rng = np.random.default_rng(1)
+    occupied = np.array([[0.0, 0.0, 1.5], [1.5, 1.5, 0.4]])
+    bases = np.array([[-1.5, -1.5, 0.4]])
+    for _ in range(200):
+        x, y = free_place(rng, (4.0, 4.0), 0.1, occupied, bases)
+        assert abs(x) <= 2.0 - 0.1 and abs(y) <= 2.0 - 0.1
+        d = np.hypot(occupied[:, 0] - x, occupied[:, 1] - y) - occupied[:, 2] - 0.1
+        assert d.min() >= PLACE_MARGIN
+        assert np.hypot(x + 1.5, y + 1.5) >= 0.4 + 0.1 + PLACE_MARGIN
+
+
+def test_free_place_may_use_bases_for_robots():
+    bases = np.array([[0.0, 0.0, 5.0]])  # the base covers the whole arena
+    x, y = free_place(np.random.default_rng(0), (4.0, 4.0), 0.2, np.zeros((0, 3)), bases,
+                      avoid_bases=False)
+    assert abs(x) < 2 and abs(y) < 2
+
+
+def test_free_place_is_deterministic_per_seed():
+    a = [free_place(np.random.default_rng(7), (6, 6), 0.2, np.zeros((0, 3)), np.zeros((0, 3)))
+         for _ in range(2)]
+    b = free_place(np.random.default_rng(8), (6, 6), 0.2, np.zeros((0, 3)), np.zeros((0, 3)))
+    assert a[0] == a[1] and a[0] != b
+
+
+def test_expand_objects_keeps_config_order():
+    objs = expand_objects([ObjectConfig(shape="cube", count=2), ObjectConfig(shape="sphere")])
+    assert [o.shape for o in objs] == ["cube", "cube", "sphere"]

@@ -1,0 +1,178 @@
+"""The Simulation (world.sim): rules, freezing, outputs, and determinism."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm.protocol import Command
+from world import Simulation
+
+FRONT = 0.22
+BASE = {"id": "y", "position": [1.5, 0.0], "radius": 0.5}
+
+
+def _pusher_scene(make_sim, **world):
+    # robot "a" idles in a corner; robot "b" has a cylinder in its jaws and faces the base
+    return make_sim([{"id": "a", "position": [-3, -3], "yaw": 0.0},
+                     {"id": "b", "position": [0, 0], "yaw": 0.0}],
+                    objects=[{"shape": "cylinder", "width": 0.12, "mass": 1.0,
+                              "position": [FRONT + 0.07, 0.0]}],
+                    bases=[BASE], **world)
+
+
+def test_pushed_object_is_delivered_by_the_pusher_and_respawns(make_sim, drive):
+    sim = _pusher_scene(make_sim)
+    ev = drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0))})
+    kinds = [(e.kind, e.robot, e.object, e.base) for e in ev]
+    assert kinds == [("delivered", "b", 0, "y"), ("respawned", "", 0, "")]
+    delivered, respawned = ev
+    assert delivered.tick == respawned.tick > 0
+    assert delivered.t == pytest.approx(delivered.tick * 0.1) and delivered.wall == 0.0
+    assert delivered.detail == {"value": 100.0}
+    # respawned inside the walls, outside the base, where the event says
+    o = sim.truth().objects[0]
+    assert (o.x, o.y) == pytest.approx((respawned.detail["x"], respawned.detail["y"]), abs=0.01)
+    assert math.hypot(o.x - 1.5, o.y) > 0.5 + 0.06 and abs(o.x) < 4 and abs(o.y) < 4
+    # the pusher perceives its delivery once; the other robot does not
+    first = sim.perceptions()
+    assert [e.kind for e in first["b"].events] == ["delivered"] and first["a"].events == ()
+    assert sim.perceptions()["b"].events == ()
+
+
+def test_held_object_delivered_is_released(make_sim, drive):
+    sim = _pusher_scene(make_sim)
+    drive(sim, 1, {"b": Command(0, grip=True)})
+    ev = drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0), grip=True)})
+    assert [(e.kind, e.robot) for e in ev] == [("delivered", "b"), ("dropped", "b"),
+                                               ("respawned", "")]
+    me = sim.perceptions()["b"].self_state
+    assert (me.gripper, me.holding) == ("closed", -1)
+
+
+def test_without_respawn_an_object_is_delivered_once(make_sim, drive):
+    sim = _pusher_scene(make_sim, respawn=False)
+    ev = drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0))})
+    assert [e.kind for e in ev] == ["delivered"]
+    assert math.hypot(sim.truth().objects[0].x - 1.5, sim.truth().objects[0].y) < 0.5
+
+
+def test_frozen_robot_stays_put_and_ignores_commands(make_sim, drive):
+    sim = make_sim([{"id": "a", "position": [0, 0], "yaw": 0.0}])
+    drive(sim, 10, {"a": Command(0, motor=(1.0, 0.0))})
+    sim.freeze("a")
+    x0 = sim.truth().robots[0].x
+    drive(sim, 20, {"a": Command(0, motor=(1.0, 1.0), led=1.0)})
+    tr = sim.truth().robots[0]
+    assert abs(tr.x - x0) < 1e-3 and tr.led == 0.0
+    assert abs(sim.perceptions()["a"].self_state.v) < 1e-3  # still perceived
+    sim.unfreeze("a")
+    drive(sim, 5)
+    assert abs(sim.truth().robots[0].x - x0) < 2e-3  # motors stay stopped until a new command
+    drive(sim, 10, {"a": Command(0, motor=(1.0, 0.0))})
+    assert sim.truth().robots[0].x - x0 > 0.1
+
+
+def test_frozen_robot_is_not_shoved(make_sim, drive):
+    sim = make_sim([{"id": "a", "position": [0.5, 0], "yaw": 0.0},
+                    {"id": "b", "position": [-0.3, 0], "yaw": 0.0,
+                     "morphology": {"motor_power": 20.0}}])
+    sim.freeze("a")
+    drive(sim, 30, {"b": Command(0, motor=(1.0, 0.0))})
+    a = sim.truth().robots[0]
+    assert abs(a.x - 0.5) < 5e-3 and abs(a.yaw) < 0.01
+    assert sim.perceptions()["b"].self_state.bumper
+
+
+def test_bumper_touches_wall_but_not_floor(make_sim, drive):
+    sim = make_sim([{"id": "a", "position": [0, 0], "yaw": 0.0}], arena={"size": [2.0, 2.0]})
+    drive(sim, 5)
+    assert not sim.perceptions()["a"].self_state.bumper
+    drive(sim, 60, {"a": Command(0, motor=(1.0, 0.0))})
+    assert sim.perceptions()["a"].self_state.bumper
+    assert sim.truth().robots[0].x < 1.0 - FRONT + 0.01
+
+
+def test_truth_and_clock(make_sim, drive):
+    sim = make_sim([{"id": "a", "position": [1, 2], "yaw": 90.0}, {"id": "b"}],
+                   objects=[{"count": 3}], control_period=0.05)
+    assert sim.robot_ids == ("a", "b") and sim.tick == 0 and sim.substeps == 12
+    drive(sim, 4)
+    tr = sim.truth()
+    assert (tr.tick, sim.tick) == (4, 4) and tr.t == sim.t == pytest.approx(0.2)
+    assert [r.id for r in tr.robots] == ["a", "b"] and [o.id for o in tr.objects] == [0, 1, 2]
+    assert (tr.robots[0].x, tr.robots[0].y) == pytest.approx((1, 2), abs=1e-3)
+    assert tr.robots[0].yaw == pytest.approx(math.pi / 2, abs=1e-3)
+    p = sim.perceptions()["a"]
+    assert p.tick == 4 and {o.id for o in p.objects} == {0, 1, 2}
+
+
+def test_random_places_are_free_and_inside(make_sim):
+    sim = make_sim([{"id": "r", "count": 6}], objects=[{"count": 10}], bases=[BASE],
+                   arena={"size": [6.0, 6.0]}, seed=3)
+    tr = sim.truth()
+    xy = np.array([[o.x, o.y] for o in tr.objects])
+    assert (np.abs(xy) < 3).all()
+    assert (np.hypot(xy[:, 0] - 1.5, xy[:, 1]) > 0.5).all()
+    rxy = np.array([[r.x, r.y] for r in tr.robots])
+    d = np.hypot(*(rxy[:, None, :] - rxy[None, :, :]).transpose(2, 0, 1))
+    assert d[np.triu_indices(6, 1)].min() > 0.5
+
+
+def test_render_png(make_sim, tmp_path):
+    from matplotlib.image import imread
+
+    sim = make_sim([{"id": "a"}], objects=[{"count": 2}], bases=[BASE])
+    sim.render_png(tmp_path / "arena.png")
+    img = imread(tmp_path / "arena.png")
+    assert img.shape[:2] == (480, 480)
+    assert img[..., :3].std() > 0.01  # not a blank picture
+
+
+def _commands(tick: int, ids) -> dict[str, Command]:
+    return {rid: Command(tick, motor=(0.8 * math.cos(0.07 * tick + i), math.sin(0.05 * tick * (i + 1))),
+                         grip=(tick // 15 + i) % 2 == 0, lift=(tick // 40) % 2 == 1,
+                         led=0.1 * i)
+            for i, rid in enumerate(ids)}
+
+
+def _scenario(make_scenario):
+    # "lead" starts with an object in its jaws (so grip commands give events); the rest is random
+    return make_scenario([{"id": "lead", "position": [0.0, 0.0], "yaw": 0.0}, {"id": "r", "count": 2}],
+                          objects=[{"shape": "cylinder", "position": [FRONT + 0.07, 0.0]},
+                                   {"shape": "cylinder", "count": 2},
+                                   {"shape": "cube", "mass": 2.0, "width": 0.1},
+                                   {"shape": "sphere", "width": 0.15}],
+                          bases=[{"id": "y", "position": [1.5, 1.5], "radius": 0.8}],
+                          arena={"size": [4.0, 4.0]})
+
+
+def test_determinism_two_worlds_side_by_side(make_scenario):
+    sc = _scenario(make_scenario)
+    a = Simulation(sc, np.random.default_rng(11))
+    b = Simulation(sc, np.random.default_rng(11))
+    try:
+        assert a.perceptions() == b.perceptions()
+        n_events = 0
+        for tick in range(200):
+            cmds = _commands(tick, a.robot_ids)
+            for rid, cmd in cmds.items():
+                a.apply(rid, cmd)
+                b.apply(rid, cmd)
+            ea, eb = a.step(), b.step()
+            assert ea == eb, f"events differ at tick {tick}"
+            assert a.perceptions() == b.perceptions(), f"perceptions differ at tick {tick}"
+            n_events += len(ea)
+        assert a.truth() == b.truth()
+        assert n_events > 0  # the commands did make things happen
+    finally:
+        a.close()
+        b.close()
+
+
+def test_other_seed_other_world(make_scenario):
+    sc = _scenario(make_scenario)
+    with Simulation(sc, np.random.default_rng(11)) as a, Simulation(sc, np.random.default_rng(12)) as b:
+        assert a.truth() != b.truth()

@@ -1,0 +1,188 @@
+"""The gripper: fixed jaws, a force-limited grasp, and lifting (thesis Tab. 9.2, §9.7.1.2).
+
+Design (chosen for speed: every joint costs physics time, NOTES.md). The jaws are two fixed
+collision prongs on the chassis front (`world.body`), `gripper_span` apart and `gripper_length`
+deep, so pushing, and the room an object has between the jaws, are plain contact physics.
+Closing the gripper seizes the object whose centre lies between the jaws (and whose width fits
+the span) with a fixed PyBullet constraint between chassis and object whose force is limited:
+
+- holding: the jaws press with `closing_force` kg-force each, so friction holds the object with
+  at most F_hold = 2 · object friction · closing_force · g. When dragging or pulling it needs
+  more than that (a heavy object on a grippy floor), the constraint gives, the object lags
+  behind, and once it is SLIP_TOLERANCE away from where the jaws hold it the grasp is lost
+  ("dropped"). This is the thesis' "to pull heavier objects the closing force must be higher".
+- lifting: the constraint's pivot is raised by LIFT_HEIGHT at LIFT_SPEED while its force is
+  limited to min(F_hold, lifting_force · g): an object heavier than the lifting force (or than
+  the grip's friction can hold) stays on the floor, slips out, and is dropped.
+
+Form (Tab. 9.2, Fig. 9.11, which the text does not describe further): "barb" jaws carry inward
+hooks at their tips (`world.body`) that narrow the mouth, so wide objects no longer get between
+the jaws, and that dig into a seized object, so it is held by interlocking as well as friction:
+F_hold is BARB_GRIP times that of smooth ("normal") jaws. This is our reading of Tab. 9.4,
+which pairs weak closing force with barbs and strong closing force with normal jaws.
+
+Closing with nothing between the jaws gives state "closed"; a closed gripper must open again
+before it can seize anything. The raised gripper cannot seize objects on the floor.
+
+Departures from the thesis (Gazebo gripper with moving paddles): the paddles do not move, the
+grasp is a force-limited constraint rather than contact friction of moving paddles, and the
+lift is a moving constraint pivot rather than a lift joint. The affordances (seizable,
+liftable, pullable, pushable) still come out of the physics and the Tab. 9.2 parameters.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+import pybullet as p
+
+from world.arena import ObjectBody, wake
+from world.body import BodyGeometry, G
+
+log = logging.getLogger(__name__)
+
+LIFT_HEIGHT = 0.08
+"""How far the raised gripper lifts a held object, metres."""
+LIFT_SPEED = 0.2
+"""Speed of the lift, m/s (LIFT_HEIGHT in 0.4 s)."""
+SLIP_TOLERANCE = 0.04
+"""A held object further than this from where the jaws hold it has slipped out (m)."""
+BARB_GRIP = 2.0
+"""Barbed jaws hold this many times what smooth jaws hold with the same closing force."""
+JAW_TOLERANCE = 0.01
+"""Slack when deciding whether an object's centre is between the jaws (m)."""
+
+
+def between_jaws(rel_x: np.ndarray, rel_y: np.ndarray, bottom_z: np.ndarray, width: np.ndarray,
+                 geom: BodyGeometry) -> np.ndarray:
+    """Mask of objects that a closing gripper seizes, from robot-frame positions.
+
+    An object qualifies when its centre lies between the jaws (front face to jaw tips, and
+    inside the span), it fits the span, and its lower edge is below the jaws' upper edge.
+    """
+    inside_x = (rel_x >= geom.front - JAW_TOLERANCE) & (
+        rel_x <= geom.front + geom.jaw_depth + JAW_TOLERANCE)
+    inside_y = np.abs(rel_y) <= geom.half_span
+    fits = width <= 2 * geom.half_span + 1e-9
+    low = bottom_z < geom.jaw_top
+    return inside_x & inside_y & fits & low
+
+
+class Gripper:
+    """State of one robot's gripper and its grasp constraint."""
+
+    def __init__(self, client: int, robot_body: int, geom: BodyGeometry, closing_force: float,
+                 lifting_force: float):
+        self.client = client
+        self.robot_body = robot_body
+        self.geom = geom
+        self.closing_force = closing_force
+        self.lifting_force = lifting_force
+        self.state = "open"
+        self.held: ObjectBody | None = None
+        self.lift_target = False
+        self.height = 0.0
+        """Current height of the lift above its lowered position, metres."""
+        self._cid: int | None = None
+        self._pivot = np.zeros(3)  # object position in the chassis frame at grasp time
+        self._down_axis = np.zeros(3)  # -z of the chassis frame, in the object's frame
+
+    # ------------------------------------------------------------------ queries
+
+    @property
+    def lifted(self) -> bool:
+        """Whether the gripper is in its raised position."""
+        return self.lift_target and self.height >= LIFT_HEIGHT - 1e-9
+
+    def hold_force(self, obj: ObjectBody) -> float:
+        """Force (N) with which the closed jaws hold `obj`: friction of both jaws, more with barbs."""
+        grip = BARB_GRIP if self.geom.barb > 0 else 1.0
+        return grip * 2.0 * obj.friction * self.closing_force * G
+
+    def _max_force(self) -> float:
+        assert self.held is not None
+        f = self.hold_force(self.held)
+        if self.lift_target or self.height > 0.0:
+            f = min(f, self.lifting_force * G)
+        return f
+
+    # ------------------------------------------------------------------ commands
+
+    def command(self, grip: bool, lift: bool,
+                candidate: ObjectBody | None) -> list[tuple[str, int]]:
+        """Apply a command's grip and lift; `candidate` is the object between the jaws, if
+        any. Returns what happened as (event kind, object id): "picked" or "dropped"."""
+        events: list[tuple[str, int]] = []
+        if lift != self.lift_target:
+            self.lift_target = lift
+            if self._cid is not None:
+                p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=self.client)
+        if not grip:
+            if self.held is not None:
+                events.append(("dropped", self.held.id))
+                self.release()
+            self.state = "open"
+        elif self.state == "open":
+            if candidate is not None and self.height == 0.0:
+                self._grasp(candidate)
+                events.append(("picked", candidate.id))
+            else:
+                self.state = "closed"
+        return events
+
+    def _grasp(self, obj: ObjectBody) -> None:
+        c = self.client
+        wake(c, obj)
+        rpos, rorn = p.getBasePositionAndOrientation(self.robot_body, physicsClientId=c)
+        opos, oorn = p.getBasePositionAndOrientation(obj.body, physicsClientId=c)
+        inv_pos, inv_orn = p.invertTransform(rpos, rorn)
+        rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, opos, oorn)
+        child_orn = p.invertTransform([0, 0, 0], rel_orn)[1]  # chassis orientation in object frame
+        self._cid = p.createConstraint(
+            self.robot_body, -1, obj.body, -1, p.JOINT_FIXED, [0, 0, 0],
+            parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
+            parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=child_orn,
+            physicsClientId=c)
+        self.held = obj
+        self.state = "holding"
+        self._pivot = np.array(rel_pos)
+        rot = np.array(p.getMatrixFromQuaternion(child_orn)).reshape(3, 3)
+        self._down_axis = rot @ np.array([0.0, 0.0, -1.0])
+        p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=c)
+        log.debug("robot body %d seized object %d", self.robot_body, obj.id)
+
+    def release(self) -> ObjectBody | None:
+        """Let go of the held object (if any); the gripper stays closed. Returns the object."""
+        obj = self.held
+        if self._cid is not None:
+            p.removeConstraint(self._cid, physicsClientId=self.client)
+        self._cid = None
+        self.held = None
+        if obj is not None:
+            self.state = "closed"
+        return obj
+
+    # ------------------------------------------------------------------ per substep / tick
+
+    def substep(self, dt: float) -> None:
+        """Move the lift one physics substep towards its target."""
+        target = LIFT_HEIGHT if self.lift_target else 0.0
+        if self.height == target:
+            return
+        step = LIFT_SPEED * dt
+        self.height = min(target, self.height + step) if target > self.height else max(
+            target, self.height - step)
+        if self._cid is not None:
+            # the child pivot is in the object's frame: moving it by -h along the chassis'
+            # down axis puts the object h higher relative to the chassis
+            p.changeConstraint(self._cid, jointChildPivot=(self._down_axis * self.height).tolist(),
+                               maxForce=self._max_force(), physicsClientId=self.client)
+
+    def slipped(self, robot_pos: np.ndarray, robot_rot: np.ndarray, obj_pos: np.ndarray) -> bool:
+        """Whether the held object is further than SLIP_TOLERANCE from where the jaws hold it."""
+        if self.held is None:
+            return False
+        expected = robot_pos + robot_rot @ (self._pivot + np.array([0.0, 0.0, self.height]))
+        return bool(math.dist(expected, obj_pos) > SLIP_TOLERANCE)

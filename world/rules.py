@@ -1,0 +1,32 @@
+"""Rules of the capture-the-flag task: when an object counts as delivered (thesis §7, §8.6).
+
+An object is delivered when its centre enters a base's disc (2-D distance below the radius).
+Only the entry counts: an object that stays in a base (world.respawn = false) or starts in one is
+not delivered again until it has left. Pure numpy, so it is tested without PyBullet.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def containing_base(object_xy: np.ndarray, base_xy: np.ndarray, base_radius: np.ndarray) -> np.ndarray:
+    """For each object (M, 2), the index of the first base (config order) whose disc holds its
+    centre, or -1."""
+    object_xy = np.asarray(object_xy, dtype=float).reshape(-1, 2)
+    base_xy = np.asarray(base_xy, dtype=float).reshape(-1, 2)
+    out = np.full(len(object_xy), -1, dtype=int)
+    if len(base_xy) == 0 or len(object_xy) == 0:
+        return out
+    d2 = ((object_xy[:, None, :] - base_xy[None, :, :]) ** 2).sum(axis=2)
+    inside = d2 < np.asarray(base_radius, dtype=float)[None, :] ** 2
+    hit = inside.any(axis=1)
+    out[hit] = inside[hit].argmax(axis=1)
+    return out
+
+
+def entries(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
+    """Indices of objects that entered a base this tick: inside one now, and not the same one
+    before."""
+    previous, current = np.asarray(previous), np.asarray(current)
+    return np.flatnonzero((current >= 0) & (current != previous))
