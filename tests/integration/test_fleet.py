@@ -217,3 +217,12 @@ def test_robot_that_may_not_restart_fails_the_run(tmp_path, endpoint):
     s = summary(rd)
     assert any("robot r1 exited with code -9" in f for f in s["failures"])
     assert "failure:" in out
+
+
+def test_realtime_fleet_runs_at_wall_clock_pace(tmp_path):
+    r = swarm("up", CTF1, "--realtime", "--wall-seconds", "4", "--run-dir", str(tmp_path),
+              "--quiet")
+    assert r.returncode == 0, r.stdout + r.stderr
+    s = summary(tmp_path)
+    assert s["clock"] == "realtime" and s["completed"]
+    assert 0 < s["sim_seconds"] <= s["wall_seconds"] * 1.05 + 0.2  # never ahead of the wall clock
