@@ -69,6 +69,9 @@ def _load(path: Path, seed: int | None, realtime: bool = False) -> cfgmod.Scenar
 
 
 def _process_logging(name: str) -> None:
+    # Many processes share 2 cores: one BLAS/OpenMP thread each (before numpy is imported).
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     logging.basicConfig(level=logging.INFO,
                         format=f"%(asctime)s {name} %(name)s %(levelname)s %(message)s")
 

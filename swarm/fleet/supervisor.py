@@ -64,6 +64,8 @@ def pick_listen(listen: str | None) -> str:
     import socket
 
     with socket.socket() as s:
+        # like the router's own listener: a port in TIME_WAIT from the last run is free
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind(("127.0.0.1", 7447))
             return DEFAULT_LISTEN
