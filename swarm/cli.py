@@ -26,6 +26,9 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                        "in heterogeneous robot groups).")
 bench_app = typer.Typer(no_args_is_help=True, help="Measure the speed of the world and fleets.")
 app.add_typer(bench_app, name="bench")
+experiment_app = typer.Typer(no_args_is_help=True,
+                             help="Batch runs over seeds and conditions, with reports.")
+app.add_typer(experiment_app, name="experiment")
 
 ConfigArg = Annotated[Path, typer.Argument(help="Scenario TOML file, e.g. configs/ctf3.toml.")]
 ConnectOpt = Annotated[list[str] | None, typer.Option(
@@ -107,6 +110,8 @@ def up(
         help="Stop after this many simulated seconds.")] = None,
     wall_seconds: Annotated[float | None, typer.Option(
         help="Stop after this many wall-clock seconds.")] = None,
+    episodes: Annotated[int | None, typer.Option(
+        help="Stop when every robot has delivered this many objects.")] = None,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace (default: lockstep).")]
     = False,
     run_dir: Annotated[Path | None, typer.Option(
@@ -128,6 +133,8 @@ def up(
     for name, v in (("--sim-seconds", sim_seconds), ("--wall-seconds", wall_seconds)):
         if v is not None and not v > 0:
             raise SwarmError(f"{name}: {v} is out of range; use a positive number of seconds")
+    if episodes is not None and episodes < 1:
+        raise SwarmError(f"--episodes: {episodes} is out of range; use a positive integer")
     if listen:
         check_endpoint(listen)
     sc = _load(config, seed, realtime)
@@ -141,7 +148,7 @@ def up(
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
-                     listen=listen)
+                     listen=listen, episodes=episodes)
     if quiet or not console.is_terminal:
         code = sup.run()
     else:
@@ -212,6 +219,8 @@ def world(
     listen: ListenOpt = None,
     seed: SeedOpt = None,
     sim_seconds: Annotated[float | None, typer.Option(help="Stop at this simulated time.")] = None,
+    episodes: Annotated[int | None, typer.Option(
+        help="Stop when every robot has delivered this many objects.")] = None,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
     run_dir: Annotated[Path | None, typer.Option(help="Where to write arena.png.")] = None,
     zenoh_config: ZenohCfgOpt = None,
@@ -226,7 +235,7 @@ def world(
 
     with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:
-        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir)
+        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes)
         _stop_on_signals(wp.stop)
         try:
             counters = wp.run()
@@ -292,6 +301,89 @@ def status(
             time.sleep(0.05)
         alive = node.alive_now()
     Console().print(status_table(alive, statuses))
+
+
+# ----------------------------------------------------------------------- experiment
+
+
+@experiment_app.command("run")
+@user_errors
+def experiment_run(
+    experiment: Annotated[Path, typer.Argument(help="Experiment TOML, e.g. "
+                                               "configs/experiments/ctf3-nearest-vs-best.toml.")],
+    seeds: Annotated[int | None, typer.Option(help="Use seeds 1..N instead of the file's.")]
+    = None,
+    jobs: Annotated[int | None, typer.Option(help="Runs at a time (default: number of cores).")]
+    = None,
+    out: Annotated[Path | None, typer.Option(
+        help="Output directory (default: runs/experiments/<name>).")] = None,
+) -> None:
+    """Run every (condition, seed) as a lockstep fleet, then write the report. Resumable."""
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from swarm.experiment import report, runner, spec
+
+    exp = spec.load(experiment)
+    if seeds is not None:
+        exp = exp.with_seeds(seeds)
+    n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
+    if n_jobs < 1:
+        raise SwarmError(f"--jobs: {n_jobs} is out of range; use a positive integer")
+    out_dir = out or Path("runs") / "experiments" / exp.name
+    console = Console(soft_wrap=True)
+    total = len(exp.seeds) * len(exp.conditions)
+    failed = [0]
+    with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(),
+                  TextColumn("eta"), TimeRemainingColumn(), console=console,
+                  disable=not console.is_terminal) as progress:
+        task = progress.add_task(exp.name, total=total, failed=0)
+
+        def on_result(r) -> None:
+            if r.status == "failed":
+                failed[0] += 1
+            progress.update(task, advance=1, failed=failed[0])
+
+        results = runner.run_experiment(exp, out_dir, n_jobs, on_result)
+    ran = sum(r.status == "ok" for r in results)
+    done = sum(r.status == "done" for r in results)
+    console.print(f"{exp.name}: {ran} runs made now, {done} finished earlier, "
+                  f"{failed[0]} failed (of {total})")
+    for r in results:
+        if r.status == "failed":
+            console.print(f"[red]failed:[/] {r.spec.condition} seed {r.spec.seed} — see "
+                          f"{r.spec.run_dir / 'up.log'}")
+    report.build(out_dir)
+    _print_report_paths(console, out_dir)
+    raise typer.Exit(1 if failed[0] else 0)
+
+
+@experiment_app.command("report")
+@user_errors
+def experiment_report(
+    directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
+) -> None:
+    """(Re)build runs.csv, episodes.csv, summary.json, plots and report.md from saved runs."""
+    from rich.console import Console
+
+    from swarm.experiment import report
+
+    report.build(directory)
+    _print_report_paths(Console(soft_wrap=True), directory)
+
+
+def _print_report_paths(console, out_dir: Path) -> None:
+    console.print("wrote:")
+    for name in ("report.md", "summary.json", "runs.csv", "episodes.csv", "plots"):
+        console.print(f"  {out_dir / name}")
 
 
 # ---------------------------------------------------------------------------- bench

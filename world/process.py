@@ -29,7 +29,8 @@ class WorldProcess:
     """Wires a Simulation to the bus; `run()` until the stop rule or `stop()`."""
 
     def __init__(self, scenario: Scenario, node: Node, seed: int,
-                 sim_seconds: float | None = None, run_dir: Path | None = None):
+                 sim_seconds: float | None = None, run_dir: Path | None = None,
+                 episodes: int | None = None):
         from world.sim import Simulation  # heavy import, only in the world process
 
         self.sc = scenario
@@ -37,6 +38,8 @@ class WorldProcess:
         self.keys = node.keys
         self.sim = Simulation(scenario, world_rng(seed, len(scenario.robots)))
         self.sim_seconds = sim_seconds
+        self.episodes = episodes
+        self._delivered: dict[str, int] = {}
         self.run_dir = run_dir
         self.lockstep = scenario.world.clock == "lockstep"
         self._cond = threading.Condition()
@@ -90,6 +93,7 @@ class WorldProcess:
     def _emit(self, ev: WorldEvent) -> None:
         if ev.kind == "delivered":
             self.deliveries += 1
+            self._delivered[ev.robot] = self._delivered.get(ev.robot, 0) + 1
         self._events_pub.put(WorldEvent(ev.kind, ev.tick, ev.t, ev.robot, ev.object, ev.base,
                                         time.time(), ev.detail))
 
@@ -145,6 +149,9 @@ class WorldProcess:
         self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
         while not self._stop.is_set():
             if self.sim_seconds is not None and self.sim.t >= self.sim_seconds - 1e-9:
+                break
+            if self.episodes is not None and all(
+                    self._delivered.get(r, 0) >= self.episodes for r in self._ids):
                 break
             self._apply_liveliness()
             tick = self.sim.tick

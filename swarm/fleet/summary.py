@@ -52,6 +52,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         "files": {
             "config": str(rd / "config.toml"),
             "events": str(rd / "events.jsonl"),
+            "status": str(rd / "status.jsonl"),
             "summary": str(rd / "summary.json"),
             "arena": str(rd / "arena.png"),
             "logs": str(rd / "logs"),

@@ -57,6 +57,13 @@ def event_record(ev: WorldEvent) -> dict:
             "object": ev.object, "base": ev.base, "detail": ev.detail, "wall": ev.wall}
 
 
+def status_record(st: RobotStatus) -> dict:
+    """The status.jsonl line of a robot status (telemetry: may miss a message under load)."""
+    return {"id": st.id, "tick": st.tick, "t": round(st.t, 6), "controller": st.controller,
+            "state": st.state, "deliveries": st.deliveries, "led": st.led,
+            "dropped": st.dropped, "restarts": st.restarts, "extra": st.extra}
+
+
 def pick_listen(listen: str | None) -> str:
     """The router endpoint: as given, else 7447 on loopback when free, else a free port."""
     if listen:
@@ -78,12 +85,13 @@ class Supervisor:
 
     def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
                  sim_seconds: float | None = None, wall_seconds: float | None = None,
-                 listen: str | None = None, on_update=None):
+                 listen: str | None = None, on_update=None, episodes: int | None = None):
         self.sc = scenario
         self.run_dir = run_dir
         self.seed = seed
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
+        self.episodes = episodes
         self.listen = pick_listen(listen)
         self.on_update = on_update
         self.views = {r: RobotView(r) for r in scenario.robot_ids}
@@ -128,6 +136,7 @@ class Supervisor:
             return
         now = time.monotonic()
         with self._lock:
+            self._status_file.write(json.dumps(status_record(st)) + "\n")
             if v._tick >= 0 and st.tick > v._tick and now > v._wall:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
@@ -173,6 +182,7 @@ class Supervisor:
         cfg_path = rd / "config.toml"
         cfg_path.write_text(cfgmod.dumps_toml(resolved))
         self._events_file = open(rd / "events.jsonl", "a")
+        self._status_file = open(rd / "status.jsonl", "a")
         bus = self.sc.bus
         node = Node(SessionSpec(mode="router", listen=(self.listen,),
                                 multicast_scouting=bus.multicast_scouting,
@@ -188,6 +198,8 @@ class Supervisor:
         world_args = ["world", str(cfg_path), *common, "--run-dir", str(rd)]
         if self.sim_seconds is not None:
             world_args += ["--sim-seconds", str(self.sim_seconds)]
+        if self.episodes is not None:
+            world_args += ["--episodes", str(self.episodes)]
         world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common),
                            rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
@@ -229,6 +241,7 @@ class Supervisor:
             world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
             node.close()
             self._events_file.close()
+            self._status_file.close()
         if world_code not in (0, None) and not self.failures and not interrupted:
             self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
         summary = build_summary(self, children, interrupted)

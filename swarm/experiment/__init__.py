@@ -1,0 +1,1 @@
+"""Batch runs over seeds and conditions, thesis metrics with confidence intervals, plots, reports."""

@@ -1,0 +1,268 @@
+"""`swarm experiment report DIR`: runs.csv, episodes.csv, summary.json, plots and report.md.
+
+Everything is rebuilt from what the output directory holds (`experiment.json`, each
+condition's scenario and each run's `events.jsonl`, `status.jsonl`, `summary.json`), so a report
+can be made again at any time, also while an experiment is still running. Finished runs count
+in the statistics; failed runs are listed with their logs; runs not yet made are counted.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+from swarm import config as cfgmod
+from swarm.errors import ConfigError
+from swarm.experiment import metrics, plots
+from swarm.experiment.runner import is_finished, run_path
+from swarm.experiment.stats import Comparison, Estimate, mean_ci, welch
+
+# per-run scalar metrics compared between conditions: key, name, which metric asks for it
+SCALARS = [
+    ("reward_per_s", "reward per robot-second", "reward_rate"),
+    ("mean_episode_time", "mean time per episode (s)", "time"),
+    ("homogeneity", "goal-choice homogeneity G(X)", "homogeneity"),
+    ("drops", "grasps lost per run", "failures"),
+]
+CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
+          "failures": "drops"}
+
+
+def _read_jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:  # a run killed mid-line: keep what is whole
+            continue
+    return out
+
+
+def collect(out: Path) -> dict:
+    """Load every run of the experiment in `out`: episodes, totals, per-index series, failures."""
+    rec_path = out / "experiment.json"
+    if not rec_path.exists():
+        raise ConfigError(f"{out} is not an experiment directory (no experiment.json); "
+                          "run `swarm experiment run` first")
+    rec = json.loads(rec_path.read_text())
+    data: dict = {"record": rec, "conditions": {}}
+    for cond in rec["conditions"]:
+        sc = cfgmod.load(out / "scenarios" / f"{cond}.toml")
+        bases = [b.id for b in sc.world.bases]
+        values = {b.id: b.value for b in sc.world.bases}
+        c = {"scenario": sc, "bases": bases, "runs": [], "failed": [], "missing": []}
+        for seed in rec["seeds"]:
+            rd = run_path(out, cond, seed)
+            if is_finished(rd):
+                summ = json.loads((rd / "summary.json").read_text())
+                robots = list(summ["deliveries"]["per_robot"])
+                eps = metrics.episodes(_read_jsonl(rd / "events.jsonl"), values, robots,
+                                       _read_jsonl(rd / "status.jsonl"))
+                totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"])
+                c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
+                                  "totals": totals, "per_index": metrics.per_index(eps, bases)})
+            elif (rd / "failed.json").exists():
+                c["failed"].append({"seed": seed, **json.loads((rd / "failed.json").read_text())})
+            else:
+                c["missing"].append(seed)
+        data["conditions"][cond] = c
+    return data
+
+
+def _max_index(data: dict) -> int:
+    rec = data["record"]
+    if rec.get("max_episode_index"):
+        return int(rec["max_episode_index"])
+    reached = sorted(len(r["per_index"]["index"]) for c in data["conditions"].values()
+                     for r in c["runs"])
+    return reached[len(reached) // 2] if reached else 0  # the median run's last episode
+
+
+def _series(runs: list[dict], key: str, k: int) -> list[Estimate]:
+    out = []
+    for i in range(k):
+        vals = [r["per_index"][key][i] for r in runs if i < len(r["per_index"][key])]
+        out.append(mean_ci(vals))
+    return out
+
+
+def _est(e: Estimate) -> dict:
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in asdict(e).items()}
+
+
+def _sentence(name: str, a: str, b: str, c: Comparison) -> str:
+    if math.isnan(c.p):
+        return (f"**{name}**: {a} {c.a.text()} vs {b} {c.b.text()}; too few finished runs "
+                "for a test.")
+    if math.isnan(c.df):  # neither condition has any spread
+        same = "equal" if c.diff == 0 else "different"
+        return (f"**{name}**: {a} {c.a.text()} vs {b} {c.b.text()}; every run gave the same "
+                f"value within each condition, and the conditions are {same} "
+                f"(difference {c.diff:.3g}).")
+    verdict = "significant" if c.significant else "not significant"
+    return (f"**{name}**: {a} {c.a.text()} vs {b} {c.b.text()}; difference {a} − {b} = "
+            f"{c.diff:.3g} [{c.lo:.3g}, {c.hi:.3g}], Welch t = {c.t:.3g}, df = {c.df:.3g}, "
+            f"p = {c.p:.2g} ({verdict} at the 5 % level).")
+
+
+def build(out: Path) -> dict:
+    """Write every output of the report into `out`; returns summary.json's content."""
+    data = collect(out)
+    rec = data["record"]
+    conds = data["conditions"]
+    k = _max_index(data)
+    plot_dir = out / "plots"
+    plot_dir.mkdir(exist_ok=True)
+
+    # ---- CSV files
+    extra_keys = sorted({key for c in conds.values() for r in c["runs"] for e in r["episodes"]
+                         for key in e.extra})
+    with open(out / "episodes.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["condition", "seed", "robot", "episode", "start", "end", "duration", "base",
+                    "reward", "reward_rate", "drops", "late", *extra_keys])
+        for cond, c in conds.items():
+            for r in c["runs"]:
+                for e in r["episodes"]:
+                    w.writerow([cond, r["seed"], e.robot, e.index, e.start, e.end,
+                                round(e.duration, 6), e.base, e.reward, round(e.reward_rate, 6),
+                                e.drops, e.late, *[e.extra.get(x, "") for x in extra_keys]])
+    all_bases = list(dict.fromkeys(b for c in conds.values() for b in c["bases"]))
+    with open(out / "runs.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        total_keys = ["deliveries", "reward", "reward_per_s", "mean_episode_time", "homogeneity",
+                      "drops", *[f"share_{b}" for b in all_bases]]
+        w.writerow(["condition", "seed", "status", "sim_seconds", "wall_seconds", "rtf",
+                    "late_commands", "restarts", *total_keys, "log"])
+        for cond, c in conds.items():
+            for r in c["runs"]:
+                s = r["summary"]
+                w.writerow([cond, r["seed"], "finished", s["sim_seconds"], s["wall_seconds"],
+                            s["rtf"], s["late_commands"]["total"], sum(s["restarts"].values()),
+                            *[r["totals"].get(x, "") for x in total_keys], ""])
+            for fl in c["failed"]:
+                w.writerow([cond, fl["seed"], "failed", *[""] * (5 + len(total_keys)), fl["log"]])
+            for seed in c["missing"]:
+                w.writerow([cond, seed, "not run", *[""] * (5 + len(total_keys)), ""])
+
+    # ---- aggregation
+    summary: dict = {"experiment": rec["name"], "episodes_shown": k, "conditions": {},
+                     "comparisons": {}}
+    curves: dict[str, dict[str, list[Estimate]]] = {m: {} for m in CURVES}
+    shares: dict[str, dict[str, list[Estimate]]] = {}
+    for cond, c in conds.items():
+        runs = c["runs"]
+        per_metric = {key: _est(mean_ci([r["totals"][key] for r in runs]))
+                      for key, _, _ in SCALARS}
+        for b in c["bases"]:
+            per_metric[f"share_{b}"] = _est(mean_ci([r["totals"][f"share_{b}"] for r in runs]))
+        for m, key in CURVES.items():
+            curves[m][cond] = _series(runs, key, k)
+        shares[cond] = {b: _series(runs, f"share_{b}", k) for b in c["bases"]}
+        summary["conditions"][cond] = {
+            "finished": len(runs), "failed": len(c["failed"]), "not_run": len(c["missing"]),
+            "metrics": per_metric,
+            "per_episode": {m: [_est(e) for e in curves[m][cond]] for m in CURVES},
+            "base_share_per_episode": {b: [_est(e) for e in s] for b, s in shares[cond].items()},
+        }
+    sentences = []
+    best_base = None
+    if rec.get("compare"):
+        a, b = rec["compare"]
+        ca, cb = conds[a], conds[b]
+        scen = ca["scenario"]
+        best_base = max(scen.world.bases, key=lambda x: x.value).id if scen.world.bases else None
+        rows = [(key, name) for key, name, metric in SCALARS if metric in rec["metrics"]]
+        if best_base and "base_share" in rec["metrics"]:
+            rows.append((f"share_{best_base}", f"share of objects to the {best_base} base"))
+        for key, name in rows:
+            comp = welch([r["totals"][key] for r in ca["runs"]],
+                         [r["totals"][key] for r in cb["runs"]])
+            summary["comparisons"][key] = {
+                "a": a, "b": b, "diff": comp.diff, "lo": comp.lo, "hi": comp.hi, "t": comp.t,
+                "df": comp.df, "p": comp.p, "a_estimate": _est(comp.a),
+                "b_estimate": _est(comp.b)}
+            sentences.append(_sentence(name, a, b, comp))
+
+    # ---- plots
+    made = []
+    for m in rec["plots"]:
+        if m in CURVES:
+            made.append((m, plots.curve(plot_dir / f"{m}.png", m, curves[m])))
+        elif m == "base_share":
+            colours = {b.id: b.colour for c in conds.values() for b in c["scenario"].world.bases}
+            made.append((m, plots.base_shares(plot_dir / "base_share.png", shares, colours)))
+    summary["plots"] = {m: str(p.relative_to(out)) for m, p in made}
+    (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
+    (out / "report.md").write_text(_markdown(rec, conds, summary, sentences, made, out, k))
+    return summary
+
+
+def _clean(o):
+    """JSON-safe copy: NaN and infinities become null."""
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_clean(v) for v in o]
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return o
+
+
+def _markdown(rec, conds, summary, sentences, made, out: Path, k: int) -> str:
+    stop = (f"{rec['sim_seconds']:g} simulated seconds per run" if rec.get("sim_seconds")
+            else f"{rec['episodes']} deliveries per robot (at most {rec['max_sim_seconds']:g} s)")
+    lines = [f"# Experiment {rec['name']}", ""]
+    if rec.get("description"):
+        lines += [rec["description"], ""]
+    lines += [
+        f"Scenario `{Path(rec['scenario']).name}`, seeds {_seed_text(rec['seeds'])}, stop rule: "
+        f"{stop}; lockstep, every robot its own process. Means over seeds with 95 % Student-t "
+        "confidence intervals in brackets; comparisons by Welch's t-test.", "",
+        "| condition | overrides | finished | failed | not run |", "|---|---|---:|---:|---:|"]
+    for cond, c in conds.items():
+        ov = ", ".join(f"`{k_} = {json.dumps(v)}`" for k_, v in rec["conditions"][cond].items())
+        lines.append(f"| {cond} | {ov or '(none)'} | {len(c['runs'])} | {len(c['failed'])} | "
+                     f"{len(c['missing'])} |")
+    failed = [(cond, fl) for cond, c in conds.items() for fl in c["failed"]]
+    if failed:
+        lines += ["", "Failed runs (not in the statistics):", ""]
+        for cond, fl in failed:
+            lines.append(f"- {cond}, seed {fl['seed']}: exit code {fl['exit_code']}, "
+                         f"\"{fl['last_line']}\" — log `{fl['log']}`")
+    lines += ["", "## Results", ""]
+    if sentences:
+        lines += [f"- {s}" for s in sentences] + [""]
+    header = "| metric | " + " | ".join(conds) + " |"
+    lines += [header, "|---|" + "---|" * len(conds)]
+    names = {key: name for key, name, _ in SCALARS}
+    keys = [key for key, _, metric in SCALARS if metric in rec["metrics"]]
+    if "base_share" in rec["metrics"]:
+        keys += [f"share_{b}" for b in next(iter(conds.values()))["bases"]]
+    for key in keys:
+        row = [names.get(key, key.replace("share_", "share of objects to ") + " base")]
+        for cond in conds:
+            e = summary["conditions"][cond]["metrics"].get(key)
+            row.append(Estimate(**{x: (math.nan if v is None else v) for x, v in e.items()}).text()
+                       if e else "n/a")
+        lines.append("| " + " | ".join(row) + " |")
+    lines += ["", f"Per-episode curves show episodes 1 to {k}; a point is the mean over the seeds "
+              "whose robots reached that episode.", ""]
+    for metric, path in made:
+        lines += [f"### {plots.LABELS.get(metric, ('', metric.replace('_', ' ')))[1]}", "",
+                  f"![{metric}]({path.relative_to(out)})", ""]
+        th = rec.get("thesis", {}).get(metric)
+        if th:
+            lines += [f"Thesis, {th.get('figure', '')}: {th.get('text', '')}", ""]
+    return "\n".join(lines)
+
+
+def _seed_text(seeds: list[int]) -> str:
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}–{seeds[-1]} ({len(seeds)})"
+    return ", ".join(map(str, seeds))

@@ -1,0 +1,172 @@
+"""`swarm experiment run`: every (condition, seed) as a real lockstep fleet, J at a time.
+
+Each run is `swarm up` in a process of its own (its own embedded router on a free port) writing
+to `OUT/runs/<condition>/seed-<seed>/`. A run is *finished* when its `summary.json` says
+completed; finished runs are never run again, so an interrupted experiment resumes where it
+stopped. A run that fails keeps its directory and logs, gets a `failed.json` naming the exit
+code and the last line it printed, and is shown in the report; the next `run` of the directory
+tries it again after moving the failed attempt aside (`seed-<seed>.failed-<k>`), so nothing
+is lost.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from swarm import config as cfgmod
+from swarm.bus.session import free_tcp_endpoint
+from swarm.experiment.spec import Experiment
+from swarm.fleet.spawn import THREAD_ENV
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One (condition, seed) of an experiment."""
+
+    condition: str
+    seed: int
+    run_dir: Path
+    scenario_file: Path
+
+
+@dataclass(frozen=True)
+class RunResult:
+    spec: RunSpec
+    status: str
+    """"done" (finished earlier), "ok" (finished now) or "failed"."""
+    wall: float = 0.0
+    """Wall seconds this invocation spent on it (0 for "done")."""
+
+
+def run_path(out: Path, condition: str, seed: int) -> Path:
+    return out / "runs" / condition / f"seed-{seed}"
+
+
+def is_finished(run_dir: Path) -> bool:
+    """Whether the run directory holds a completed run."""
+    try:
+        return bool(json.loads((run_dir / "summary.json").read_text()).get("completed"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        return False
+
+
+def experiment_record(exp: Experiment) -> dict:
+    """What `report` needs to rebuild everything from the output directory alone."""
+    return {
+        "name": exp.name, "description": exp.description, "source": str(exp.path),
+        "scenario": str(exp.scenario_path), "seeds": list(exp.seeds),
+        "conditions": {c.name: c.overrides for c in exp.conditions},
+        "sim_seconds": exp.sim_seconds, "episodes": exp.episodes,
+        "max_sim_seconds": exp.max_sim_seconds, "compare": list(exp.compare or []),
+        "metrics": list(exp.metrics), "plots": list(exp.plots), "thesis": exp.thesis,
+        "max_episode_index": exp.max_episode_index,
+    }
+
+
+def prepare(exp: Experiment, out: Path) -> list[RunSpec]:
+    """Write the experiment record and each condition's scenario; the runs to consider."""
+    (out / "scenarios").mkdir(parents=True, exist_ok=True)
+    record = out / "experiment.json"
+    if record.exists():
+        old = json.loads(record.read_text())
+        old_seeds = set(old.get("seeds", []))
+        # more seeds may be added to an experiment directory; conditions must stay the same
+        if old.get("conditions") != {c.name: c.overrides for c in exp.conditions}:
+            from swarm.errors import ConfigError
+
+            raise ConfigError(f"{out} holds experiment {old.get('name')!r} with other conditions; "
+                              "use another --out")
+        exp_seeds = sorted(old_seeds | set(exp.seeds))
+    else:
+        exp_seeds = list(exp.seeds)
+    data = experiment_record(exp)
+    data["seeds"] = exp_seeds
+    record.write_text(json.dumps(data, indent=2))
+    specs = []
+    for c in exp.conditions:
+        scen = out / "scenarios" / f"{c.name}.toml"
+        scen.write_text(cfgmod.dumps_toml(cfgmod.to_dict(c.scenario)))
+        for s in exp.seeds:
+            specs.append(RunSpec(c.name, s, run_path(out, c.name, s), scen))
+    return specs
+
+
+def _up_argv(exp: Experiment, rs: RunSpec) -> list[str]:
+    argv = [sys.executable, "-m", "swarm", "up", str(rs.scenario_file), "--seed", str(rs.seed),
+            "--run-dir", str(rs.run_dir), "--quiet", "--listen", free_tcp_endpoint()]
+    if exp.episodes is not None:
+        argv += ["--episodes", str(exp.episodes), "--sim-seconds", str(exp.max_sim_seconds)]
+    else:
+        argv += ["--sim-seconds", str(exp.sim_seconds)]
+    return argv
+
+
+def _set_aside(run_dir: Path) -> None:
+    if not run_dir.exists():
+        return
+    k = 1
+    while run_dir.with_name(f"{run_dir.name}.failed-{k}").exists():
+        k += 1
+    run_dir.rename(run_dir.with_name(f"{run_dir.name}.failed-{k}"))
+
+
+def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
+    """Run one (condition, seed) as a real fleet; record a failure instead of raising."""
+    _set_aside(rs.run_dir)
+    rs.run_dir.mkdir(parents=True)
+    env = {**os.environ, **THREAD_ENV}
+    t0 = time.monotonic()
+    for attempt in range(2):  # a free port can be taken between probing and binding
+        with open(rs.run_dir / "up.log", "w") as log:
+            proc = subprocess.run(_up_argv(exp, rs), stdout=log, stderr=subprocess.STDOUT,
+                                  stdin=subprocess.DEVNULL, env=env)
+        text = (rs.run_dir / "up.log").read_text()
+        if proc.returncode == 2 and "address already in use" in text and attempt == 0:
+            continue
+        break
+    wall = time.monotonic() - t0
+    if proc.returncode == 0 and is_finished(rs.run_dir):
+        return RunResult(rs, "ok", wall)
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    (rs.run_dir / "failed.json").write_text(json.dumps({
+        "condition": rs.condition, "seed": rs.seed, "exit_code": proc.returncode,
+        "last_line": lines[-1] if lines else "", "log": str(rs.run_dir / "up.log"),
+        "logs": str(rs.run_dir / "logs")}, indent=2))
+    return RunResult(rs, "failed", wall)
+
+
+def run_experiment(exp: Experiment, out: Path, jobs: int,
+                   on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
+    """Run what is not finished yet, at most `jobs` at a time; results in plan order."""
+    specs = prepare(exp, out)
+    results: dict[RunSpec, RunResult] = {}
+    todo = []
+    for rs in specs:
+        if is_finished(rs.run_dir):
+            results[rs] = RunResult(rs, "done")
+            if on_result:
+                on_result(results[rs])
+        else:
+            todo.append(rs)
+    lock = threading.Lock()
+
+    def work(rs: RunSpec) -> None:
+        r = run_one(exp, rs)
+        with lock:
+            results[rs] = r
+            if on_result:
+                on_result(r)
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        for f in [pool.submit(work, rs) for rs in todo]:
+            f.result()
+    return [results[rs] for rs in specs]

@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from swarm.experiment.metrics import episodes, homogeneity, per_index, run_totals
+
+VALUES = {"red": 20.0, "yellow": 20.0, "black": 10000.0}
+BASES = ["red", "yellow", "black"]
+
+
+def ev(kind, t, robot="", base="", **detail):
+    return {"kind": kind, "tick": int(round(t * 10)), "t": t, "robot": robot, "object": 0,
+            "base": base, "detail": detail, "wall": 123.0}
+
+
+LOG = [
+    ev("start", 0.0),
+    ev("picked", 3.0, "a"),
+    ev("dropped", 4.0, "a", slipped=1),
+    ev("delivered", 10.0, "a", "red"),
+    ev("late", 12.0, "b"),
+    ev("delivered", 15.0, "b", "black"),
+    ev("delivered", 25.0, "a", "black"),
+    ev("delivered", 40.0, "b", "black"),
+    ev("delivered", 41.0, "ghost", "red"),  # not a robot of the run: ignored
+    ev("end", 50.0),
+]
+
+
+def test_episode_durations_rewards_and_failures():
+    eps = episodes(LOG, VALUES, ["a", "b"])
+    assert [(e.robot, e.index, e.duration, e.base, e.reward) for e in eps] == [
+        ("a", 1, 10.0, "red", 20.0), ("b", 1, 15.0, "black", 10000.0),
+        ("a", 2, 15.0, "black", 10000.0), ("b", 2, 25.0, "black", 10000.0)]
+    assert [e.drops for e in eps] == [1, 0, 0, 0]
+    assert [e.late for e in eps] == [0, 1, 0, 0]
+    assert eps[0].reward_rate == 2.0
+
+
+def test_status_extras_are_taken_from_the_last_status_before_the_delivery():
+    statuses = [{"id": "a", "t": 5.0, "extra": {"regions": 2.0}},
+                {"id": "a", "t": 9.0, "extra": {"regions": 3.0}},
+                {"id": "a", "t": 11.0, "extra": {"regions": 9.0}}]
+    eps = episodes(LOG, VALUES, ["a", "b"], statuses)
+    assert eps[0].extra == {"regions": 3.0} and eps[1].extra == {}
+
+
+def test_homogeneity_extremes_and_between():
+    assert homogeneity([5, 0, 0]) == pytest.approx(1.0)
+    assert homogeneity([2, 2, 2]) == pytest.approx(0.0)
+    # H([1/2, 1/2, 0]) = ln 2, H_max = ln 3
+    assert homogeneity([1, 1, 0]) == pytest.approx(1 - math.log(2) / math.log(3))
+    assert math.isnan(homogeneity([0, 0, 0]))
+
+
+def test_per_index_means_and_shares():
+    eps = episodes(LOG, VALUES, ["a", "b"])
+    m = per_index(eps, BASES)
+    assert m["index"] == [1, 2]
+    assert m["time"] == [12.5, 20.0]
+    assert m["share_black"] == [0.5, 1.0] and m["share_red"] == [0.5, 0.0]
+    assert m["homogeneity"][1] == pytest.approx(1.0)
+    assert m["homogeneity"][0] == pytest.approx(1 - math.log(2) / math.log(3))
+    assert m["reward_rate"][0] == pytest.approx((2.0 + 10000 / 15) / 2)
+    assert math.isnan(per_index(eps, BASES, max_index=3)["time"][2])
+
+
+def test_run_totals():
+    eps = episodes(LOG, VALUES, ["a", "b"])
+    t = run_totals(eps, BASES, ["a", "b"], 50.0)
+    assert t["deliveries"] == 4 and t["reward"] == 30020.0
+    assert t["reward_per_s"] == pytest.approx(30020.0 / 100.0)
+    assert t["share_black"] == 0.75 and t["share_yellow"] == 0.0

@@ -1,0 +1,70 @@
+"""The report on synthetic run directories: statistics from finished runs, failures listed."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from swarm.errors import ConfigError
+from swarm.experiment import report, runner, spec
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def fake_run(rd: Path, deliveries: list[tuple[float, str, str]], sim_seconds: float) -> None:
+    rd.mkdir(parents=True)
+    robots = ["r1", "r2", "r3", "r4", "b1", "b2"]
+    lines = [{"kind": "start", "tick": 0, "t": 0.0, "robot": "", "object": -1, "base": "",
+              "detail": {}, "wall": 1.0}]
+    for t, robot, base in deliveries:
+        lines.append({"kind": "delivered", "tick": int(t * 10), "t": t, "robot": robot,
+                      "object": 0, "base": base, "detail": {}, "wall": 2.0})
+    (rd / "events.jsonl").write_text("".join(json.dumps(x) + "\n" for x in lines))
+    per_robot = {r: sum(1 for _, rr, _ in deliveries if rr == r) for r in robots}
+    (rd / "summary.json").write_text(json.dumps({
+        "completed": True, "sim_seconds": sim_seconds, "wall_seconds": 1.0, "rtf": sim_seconds,
+        "late_commands": {"total": 0}, "restarts": {r: 0 for r in robots},
+        "deliveries": {"per_robot": per_robot}}))
+
+
+def test_report_on_synthetic_runs(tmp_path):
+    exp = spec.load(ROOT / "configs/experiments/ctf3-nearest-vs-best.toml").with_seeds(3)
+    out = tmp_path / "out"
+    runner.prepare(exp, out)
+    fake_run(runner.run_path(out, "best", 1), [(10.0, "r1", "black"), (30.0, "r1", "black")], 60)
+    fake_run(runner.run_path(out, "best", 2), [(20.0, "r2", "black")], 60)
+    fake_run(runner.run_path(out, "nearest", 1), [(5.0, "r1", "red"), (6.0, "r2", "yellow")], 60)
+    fake_run(runner.run_path(out, "nearest", 2), [(8.0, "r3", "red")], 60)
+    failed = runner.run_path(out, "nearest", 3)
+    failed.mkdir(parents=True)
+    (failed / "failed.json").write_text(json.dumps({
+        "condition": "nearest", "seed": 3, "exit_code": 1, "last_line": "failure: boom",
+        "log": str(failed / "up.log"), "logs": str(failed / "logs")}))
+
+    s = report.build(out)
+    best, nearest = s["conditions"]["best"], s["conditions"]["nearest"]
+    assert (best["finished"], best["failed"], best["not_run"]) == (2, 0, 1)
+    assert (nearest["finished"], nearest["failed"], nearest["not_run"]) == (2, 1, 0)
+    # reward per robot-second: best (20,000 and 10,000 over 6 robots x 60 s), nearest (40, 20)
+    assert best["metrics"]["reward_per_s"]["mean"] == pytest.approx(15000 / 360)
+    assert nearest["metrics"]["reward_per_s"]["mean"] == pytest.approx(30 / 360)
+    assert nearest["metrics"]["homogeneity"]["mean"] == pytest.approx(
+        (1 - 0.6309297535714574 + 1.0) / 2)  # G of {red, yellow}, then of {red}
+    assert s["comparisons"]["share_black"]["diff"] == pytest.approx(1.0)
+    with open(out / "runs.csv") as f:
+        rows = {(r["condition"], r["seed"]): r for r in csv.DictReader(f)}
+    assert rows[("nearest", "3")]["status"] == "failed"
+    assert rows[("nearest", "3")]["log"].endswith("up.log")
+    assert rows[("best", "3")]["status"] == "not run"
+    md = (out / "report.md").read_text()
+    assert "nearest, seed 3: exit code 1, \"failure: boom\"" in md
+    assert "Thesis, Figs. 8.14, 8.15" in md
+    json.loads((out / "summary.json").read_text(), parse_constant=pytest.fail)  # no NaN
+
+
+def test_report_needs_an_experiment_directory(tmp_path):
+    with pytest.raises(ConfigError, match="not an experiment directory"):
+        report.build(tmp_path)

@@ -1,0 +1,62 @@
+"""A tiny experiment end to end with real fleets, then resumed (it runs nothing new)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+from tests.integration.conftest import CONFIGS, swarm
+
+pytestmark = pytest.mark.integration
+
+
+def test_tiny_experiment_end_to_end_and_resume(tmp_path):
+    exp = tmp_path / "tiny.toml"
+    exp.write_text(f"""
+[experiment]
+name = "tiny"
+scenario = "{CONFIGS / 'ctf1.toml'}"
+seeds = 2
+episodes = 1
+max_sim_seconds = 200.0
+compare = ["fast", "slow"]
+
+[conditions.fast]
+"robots.*.morphology.motor_speed" = 0.2
+
+[conditions.slow]
+"robots.*.morphology.motor_speed" = 0.1
+""")
+    out = tmp_path / "out"
+    r = swarm("experiment", "run", str(exp), "--out", str(out), "--jobs", "2")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "4 runs made now, 0 finished earlier, 0 failed" in r.stdout
+    for name in ("report.md", "summary.json", "runs.csv", "episodes.csv", "experiment.json",
+                 "plots/time.png", "plots/reward_rate.png", "plots/base_share.png",
+                 "plots/homogeneity.png"):
+        assert (out / name).stat().st_size > 0, name
+    with open(out / "runs.csv") as f:
+        runs = list(csv.DictReader(f))
+    assert sorted((x["condition"], x["seed"], x["status"]) for x in runs) == [
+        ("fast", "1", "finished"), ("fast", "2", "finished"),
+        ("slow", "1", "finished"), ("slow", "2", "finished")]
+    with open(out / "episodes.csv") as f:
+        eps = list(csv.DictReader(f))
+    # the stop rule: every run ended at its robot's first delivery
+    assert len(eps) == 4 and {e["episode"] for e in eps} == {"1"}
+    for x in runs:
+        match = [e for e in eps if (e["condition"], e["seed"]) == (x["condition"], x["seed"])]
+        assert float(match[0]["end"]) == pytest.approx(float(x["sim_seconds"]), abs=0.11)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["conditions"]["fast"]["finished"] == 2
+    assert set(s["comparisons"]) >= {"reward_per_s", "mean_episode_time"}
+    report = (out / "report.md").read_text()
+    assert "Welch" in report and "![time](plots/time.png)" in report
+
+    stamp = {p: p.stat().st_mtime_ns for p in out.glob("runs/*/*/events.jsonl")}
+    again = swarm("experiment", "run", str(exp), "--out", str(out))
+    assert again.returncode == 0, again.stderr
+    assert "0 runs made now, 4 finished earlier, 0 failed" in again.stdout
+    assert {p: p.stat().st_mtime_ns for p in out.glob("runs/*/*/events.jsonl")} == stamp
