@@ -448,6 +448,34 @@ def bench_fleet(
                   f"fleet: {sc.scenario.name}, lockstep")
 
 
+@bench_app.command("experiment")
+@user_errors
+def bench_experiment(
+    sim_seconds: Annotated[float, typer.Option(help="Simulated seconds per run.")] = 120.0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Wall time per simulated hour (1 robot, 5-robot fleet) and the runner's overhead per run."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.experiment.bench import bench_experiment as run
+
+    if not sim_seconds > 0:
+        raise SwarmError(f"--sim-seconds: {sim_seconds} is out of range; use a positive number")
+    rows = run(sim_seconds)
+    t = Table(title="experiment runner")
+    for col in ("fleet", "robots", "wall s per simulated hour", "rtf", "overhead per run (s)"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        t.add_row(r["fleet"], str(r["robots"]), f"{r['wall_per_sim_hour_s']:.0f}",
+                  f"{r['rtf']:.1f}x", f"{r['overhead_s']:.2f}")
+    Console().print(t)
+    if json_file:
+        json_file.write_text(json.dumps(rows, indent=2))
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="swarm")
