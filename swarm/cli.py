@@ -142,8 +142,11 @@ def up(
     rd = run_dir or Path("runs") / f"{sc.scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     if (rd / "events.jsonl").exists():
         raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
-    rd.mkdir(parents=True, exist_ok=True)
-    (rd / "logs").mkdir(exist_ok=True)
+    try:
+        rd.mkdir(parents=True, exist_ok=True)
+        (rd / "logs").mkdir(exist_ok=True)
+    except OSError as e:
+        raise SwarmError(f"--run-dir {rd}: cannot create it ({e.strerror})") from None
     logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
@@ -228,15 +231,30 @@ def world(
 ) -> None:
     """Run the world process (PyBullet) of a fleet, connected to a router."""
     from swarm.bus.node import Node
+    from swarm.fleet.spawn import die_with_parent
 
+    die_with_parent()
     _process_logging("world")
-    sc = _load(config, seed, realtime)
-    from world.process import WorldProcess
+    # Signals are handled from the first moment: a SIGTERM while PyBullet builds the arena
+    # ends the process cleanly instead of killing it.
+    stop = threading.Event()
+    running: list = []
 
+    def on_signal() -> None:
+        stop.set()
+        for wp in running:
+            wp.stop()
+
+    _stop_on_signals(on_signal)
+    sc = _load(config, seed, realtime)
+    if episodes is not None and episodes < 1:
+        raise SwarmError(f"--episodes: {episodes} is out of range; use a positive integer")
     with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:
-        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes)
-        _stop_on_signals(wp.stop)
+        from world.process import WorldProcess
+
+        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes, stop)
+        running.append(wp)
         try:
             counters = wp.run()
         finally:
@@ -259,13 +277,15 @@ def robot(
 ) -> None:
     """Run one robot process, connected to a router."""
     from swarm.bus.node import Node
+    from swarm.fleet.spawn import die_with_parent
     from swarm.robot.process import RobotProcess
 
+    die_with_parent()
     _process_logging(f"robot-{id}")
-    sc = _load(config, seed, realtime)
-    sc.robot(id)  # unknown id: one clear line before touching the bus
     stop = threading.Event()
     _stop_on_signals(stop.set)
+    sc = _load(config, seed, realtime)
+    sc.robot(id)  # unknown id: one clear line before touching the bus
     with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:
         RobotProcess(sc, id, node, sc.scenario.seed, restarts).run(stop)
@@ -275,32 +295,44 @@ def robot(
 @user_errors
 def status(
     connect: Annotated[str, typer.Option(help="Router endpoint.")] = "tcp/127.0.0.1:7447",
-    fleet: Annotated[str, typer.Option(help="Fleet name (the config's bus.fleet).")] = "default",
+    fleet: Annotated[str | None, typer.Option(
+        help="Fleet name (the config's bus.fleet); default: every fleet found.")] = None,
     wait: Annotated[float, typer.Option(help="Seconds to listen for robot status.")] = 1.5,
     connect_timeout: ConnectTimeoutOpt = 2.0,
 ) -> None:
     """List the live processes of a fleet (liveliness tokens) and each robot's last status."""
     from rich.console import Console
 
+    from swarm.bus.keys import Keys
     from swarm.bus.node import Node
     from swarm.bus.session import SessionSpec
     from swarm.fleet.table import status_table
     from swarm.protocol import RobotStatus
 
-    statuses: dict = {}
     spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout)
-    with Node(spec, fleet) as node:
-        node.subscribe(node.keys.all_status(), RobotStatus,
-                       lambda k, st: statuses.__setitem__(st.id, st))
-        alive = node.alive_now()
-        if not alive:
-            raise _fail(f"no live process in fleet {fleet!r} at {connect}", 1)
-        deadline = time.monotonic() + wait
-        robots = {i for r, i in alive if r == "robot"}
-        while time.monotonic() < deadline and not robots <= set(statuses):
-            time.sleep(0.05)
-        alive = node.alive_now()
-    Console().print(status_table(alive, statuses))
+    console = Console()
+    with Node(spec, fleet or "default") as node:
+        fleets = [fleet] if fleet else node.fleets()
+        shown = 0
+        for name in fleets:
+            node.keys = Keys(name)
+            statuses: dict = {}
+            node.subscribe(node.keys.all_status(), RobotStatus,
+                           lambda k, st, d=statuses: d.__setitem__(st.id, st))
+            alive = node.alive_now()
+            if not alive:
+                continue
+            deadline = time.monotonic() + wait
+            robots = {i for r, i in alive if r == "robot"}
+            while time.monotonic() < deadline and not robots <= set(statuses):
+                time.sleep(0.05)
+            table = status_table(node.alive_now(), statuses)
+            table.title = f"fleet {name}: live processes"
+            console.print(table)
+            shown += 1
+    if not shown:
+        where = f"fleet {fleet!r}" if fleet else "any fleet"
+        raise _fail(f"no live process in {where} at {connect}", 1)
 
 
 # ----------------------------------------------------------------------- experiment

@@ -10,6 +10,7 @@ intervals of Tab. 9.2 (robots) and Tab. 9.3 (objects).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 import types
@@ -100,6 +101,8 @@ class WorldConfig:
     """Wall seconds the world waits for a robot's command before it records `late`."""
     start_timeout: float = _p(60.0, lo=0.5, hi=3600.0)
     """Wall seconds the world waits at start for every configured robot to be alive."""
+    rejoin_timeout: float = _p(30.0, lo=0.0, hi=3600.0)
+    """Lockstep: wall seconds the clock stands still for a lost robot with restart = "always"."""
     respawn: bool = _p(True)
     """Whether a delivered object reappears at a random free place."""
     truth_every: int = _p(10, lo=1, hi=100000)
@@ -338,6 +341,28 @@ def _check(sc: Scenario) -> None:
     for b in sc.world.bases:
         if abs(b.position[0]) > sx / 2 or abs(b.position[1]) > sy / 2:
             raise ConfigError(f"world.bases.{b.id}.position: {b.position!r} is outside the arena")
+        if not all(0.0 <= c <= 1.0 for c in b.colour):
+            raise ConfigError(f"world.bases.{b.id}.colour: {b.colour!r} is out of range; "
+                              "give three values in [0, 1]")
+    for i, o in enumerate(sc.world.objects):
+        if o.position is not None and (abs(o.position[0]) >= sx / 2 - o.width / 2
+                                       or abs(o.position[1]) >= sy / 2 - o.width / 2):
+            raise ConfigError(f"world.objects[{i}].position: {o.position!r} is outside the arena")
+    # (low, high) per chassis dimension; the wheels (radius 0.08 m) sit inside the width
+    limits = (("length", 0.15, 2.0), ("width", 0.25, 2.0), ("height", 0.05, 1.0))
+    for r in sc.robots:
+        m = r.morphology
+        for value, (name, lo, hi) in zip(m.chassis, limits):
+            if not lo <= value <= hi:
+                raise ConfigError(f"robots.{r.id}.morphology.chassis: {name} {value!r} is out of "
+                                  f"range; allowed [{lo}, {hi}] m")
+        footprint = max(m.chassis[0] + m.gripper_length, m.chassis[1], m.gripper_span)
+        if footprint > min(sx, sy) / 2:
+            raise ConfigError(f"robots.{r.id}.morphology: a robot {footprint:.2f} m long does not "
+                              f"fit an arena of {sx:g} x {sy:g} m; make world.arena.size larger")
+        if r.position is not None and (abs(r.position[0]) >= sx / 2 - footprint / 2
+                                       or abs(r.position[1]) >= sy / 2 - footprint / 2):
+            raise ConfigError(f"robots.{r.id}.position: {r.position!r} is outside the arena")
 
 
 def from_dict(data: dict, source: str = "<dict>") -> Scenario:
@@ -358,9 +383,15 @@ def load(path: str | Path, overrides: dict | None = None) -> Scenario:
     """Load a scenario TOML file, with optional nested overrides (e.g. {"scenario": {"seed": 3}})."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text())
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"config file not found: {p}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{p} is a directory; give a scenario .toml file") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{p}: not a UTF-8 text file") from None
+    except OSError as e:
+        raise ConfigError(f"cannot read {p}: {e.strerror}") from None
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{p}: not valid TOML: {e}") from None
     if overrides:
@@ -396,8 +427,8 @@ def dumps_toml(data: dict) -> str:
     def scalar(v: Any) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(v, str):  # a JSON string is a valid TOML basic string (same escapes)
+            return json.dumps(v, ensure_ascii=False)
         if isinstance(v, list):
             return "[" + ", ".join(scalar(x) for x in v) + "]"
         return repr(v)

@@ -24,6 +24,7 @@ EVENT_KINDS = (
     "late",  # robot missed the lockstep deadline; its last command was kept
     "robot_lost",  # robot's liveliness token disappeared; its body is frozen
     "robot_joined",  # robot came (back) alive
+    "robot_gone",  # the world stopped waiting for a lost robot (lockstep, world.rejoin_timeout)
     "restart",  # supervisor restarted a robot process
     "end",  # world finished; detail holds its counters
 )

@@ -70,3 +70,20 @@ def test_run_dir_with_a_run_is_refused(tmp_path):
     (tmp_path / "events.jsonl").write_text("")
     one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--run-dir",
                                        str(tmp_path)]), "already holds a run")
+
+
+def test_unreadable_inputs_are_one_line(tmp_path):
+    one_line_error(runner.invoke(app, ["up", str(CONFIGS)]), "is a directory")
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    one_line_error(runner.invoke(app, ["up", str(binary)]), "not a UTF-8 text file")
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--run-dir",
+                                       str(afile)]), "cannot create it")
+
+
+def test_robot_too_big_for_its_arena(tmp_path):
+    cfg = tmp_path / "tiny.toml"
+    cfg.write_text('[world.arena]\nsize = [0.6, 0.6]\n[[robots]]\nid = "r1"\n')
+    one_line_error(runner.invoke(app, ["up", str(cfg)]), "does not fit an arena of 0.6 x 0.6 m")

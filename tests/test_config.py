@@ -86,3 +86,29 @@ def test_bad_toml_and_missing_file(tmp_path):
         config.load(bad)
     with pytest.raises(ConfigError, match="config file not found"):
         config.load(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"robots": [{"id": "r1", "morphology": {"chassis": [0.0, 0.0, 0.0]}}]},
+     "chassis: length 0.0 is out of range"),
+    ({"robots": [{"id": "r1", "morphology": {"chassis": [0.4, 0.1, 0.2]}}]},
+     "chassis: width 0.1 is out of range"),
+    ({"robots": [{"id": "r1"}], "world": {"bases": [{"id": "b", "position": [0.0, 0.0],
+                                                    "colour": [2.0, 0.0, 0.0]}]}},
+     "colour: (2.0, 0.0, 0.0) is out of range"),
+    ({"robots": [{"id": "r1"}], "world": {"objects": [{"position": [9.0, 0.0]}]}},
+     "world.objects[0].position: (9.0, 0.0) is outside the arena"),
+    ({"robots": [{"id": "r1", "position": [3.99, 0.0]}]}, "robots.r1.position"),
+])
+def test_geometry_is_checked(data, message):
+    with pytest.raises(ConfigError) as e:
+        config.from_dict(data)
+    assert message in str(e.value)
+
+
+def test_strings_survive_the_resolved_config(tmp_path):
+    sc = config.from_dict({"scenario": {"name": 'two\nlines "quoted" \\ tab\t'},
+                           "robots": [{"id": "r1"}]})
+    path = tmp_path / "r.toml"
+    path.write_text(config.dumps_toml(config.to_dict(sc)))
+    assert config.load(path) == sc

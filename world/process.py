@@ -30,7 +30,7 @@ class WorldProcess:
 
     def __init__(self, scenario: Scenario, node: Node, seed: int,
                  sim_seconds: float | None = None, run_dir: Path | None = None,
-                 episodes: int | None = None):
+                 episodes: int | None = None, stop: threading.Event | None = None):
         from world.sim import Simulation  # heavy import, only in the world process
 
         self.sc = scenario
@@ -43,7 +43,12 @@ class WorldProcess:
         self.run_dir = run_dir
         self.lockstep = scenario.world.clock == "lockstep"
         self._cond = threading.Condition()
-        self._stop = threading.Event()
+        self._stop = stop or threading.Event()
+        self._tick = 0
+        self._lost_at: dict[str, float] = {}
+        self._gave_up: set[str] = set()
+        self.duplicate_cmds = 0
+        self.future_cmds = 0
         self._latest: dict[str, Command] = {}
         self._alive: set[str] = set()
         self._changes: list[tuple[str, bool]] = []
@@ -68,6 +73,17 @@ class WorldProcess:
             if rid not in self._ids:
                 self.unknown_cmds += 1
                 return
+            if self.lockstep and cmd.tick > self._tick:
+                # nobody has seen that perception yet: not a command of this robot's process
+                self.future_cmds += 1
+                return
+            prev = self._latest.get(rid)
+            if prev is not None and prev.tick == cmd.tick:
+                self.duplicate_cmds += 1
+                if self.duplicate_cmds == 1:
+                    log.warning("two commands for robot %s at tick %d: is a second process "
+                                "running with --id %s?", rid, cmd.tick, rid)
+                return
             self._latest[rid] = cmd
             self._cond.notify_all()
 
@@ -85,10 +101,39 @@ class WorldProcess:
     # ---------------------------------------------------------------- main thread
 
     def stop(self) -> None:
-        """Ask the loop to finish after the current tick (signal-safe)."""
+        """Ask the loop to finish after the current tick (signal-safe: the lock is an RLock)."""
         self._stop.set()
         with self._cond:
             self._cond.notify_all()
+
+    def _hold_for_restarts(self) -> bool:
+        """Lockstep: while a lost robot may still be restarted, the clock stands still.
+
+        Without this the world would run on at full speed while a robot's process restarts,
+        and a run with a restart would not be comparable with one without. After
+        `world.rejoin_timeout` wall seconds the world gives up on it (`robot_gone`) and goes
+        on with its body frozen. Returns True if it waited (liveliness must be looked at again).
+        """
+        if not self.lockstep:
+            return False
+        pending = [r for r in self._frozen if r not in self._gave_up
+                   and self.sc.robot(r).restart == "always"]
+        if not pending:
+            return False
+        now = time.monotonic()
+        timeout = self.sc.world.rejoin_timeout
+        expired = [r for r in pending if now - self._lost_at[r] >= timeout]
+        for r in sorted(expired):
+            self._gave_up.add(r)
+            log.warning("robot %s did not come back within %g s; going on without it", r, timeout)
+            self._emit(WorldEvent("robot_gone", self.sim.tick, self.sim.t, robot=r))
+        if len(expired) == len(pending):
+            return False
+        left = min(self._lost_at[r] + timeout for r in pending if r not in expired) - now
+        with self._cond:
+            if not self._changes and not self._stop.is_set():
+                self._cond.wait(min(max(left, 0.0), 0.5))
+        return True
 
     def _emit(self, ev: WorldEvent) -> None:
         if ev.kind == "delivered":
@@ -116,11 +161,14 @@ class WorldProcess:
         for rid, present in changes:
             if present and rid in self._frozen:
                 self._frozen.discard(rid)
+                self._gave_up.discard(rid)
+                self._lost_at.pop(rid, None)
                 self.sim.unfreeze(rid)
                 self._latest.pop(rid, None)
                 self._emit(WorldEvent("robot_joined", self.sim.tick, self.sim.t, robot=rid))
             elif not present and rid not in self._frozen:
                 self._frozen.add(rid)
+                self._lost_at[rid] = time.monotonic()
                 self.sim.freeze(rid)
                 self._emit(WorldEvent("robot_lost", self.sim.tick, self.sim.t, robot=rid))
 
@@ -129,7 +177,7 @@ class WorldProcess:
         with self._cond:
             while not self._stop.is_set():
                 waiting = [r for r in self._alive
-                           if r not in self._frozen and self._latest.get(r, _NONE).tick < tick]
+                           if r not in self._frozen and self._latest.get(r, _NONE).tick != tick]
                 if not waiting:
                     break
                 left = deadline - time.monotonic()
@@ -154,7 +202,11 @@ class WorldProcess:
                     self._delivered.get(r, 0) >= self.episodes for r in self._ids):
                 break
             self._apply_liveliness()
+            if self._hold_for_restarts():
+                continue
             tick = self.sim.tick
+            with self._cond:
+                self._tick = tick
             for rid, perc in self.sim.perceptions().items():
                 if rid not in self._frozen:
                     self._perc_pubs[rid].put(perc)
@@ -179,6 +231,7 @@ class WorldProcess:
         counters = {
             "ticks": float(self.sim.tick), "sim_seconds": self.sim.t, "late": float(self.late),
             "dropped": float(self.node.drops.total), "unknown_cmds": float(self.unknown_cmds),
+            "duplicate_cmds": float(self.duplicate_cmds), "future_cmds": float(self.future_cmds),
             "deliveries": float(self.deliveries),
         }
         if self.run_dir is not None:

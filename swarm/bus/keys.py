@@ -75,3 +75,13 @@ class Keys:
             return None
         rest = key[len(prefix):].split("/")
         return (rest[0], rest[1]) if len(rest) == 2 and all(rest) else None
+
+
+ANY_FLEET_ALIVE = "swarm/*/alive/**"
+"""Liveliness tokens of every fleet (for `swarm status` without --fleet)."""
+
+
+def fleet_of(key: str) -> str | None:
+    """The fleet of any swarm/{fleet}/... key."""
+    parts = key.split("/")
+    return parts[1] if len(parts) > 2 and parts[0] == "swarm" and parts[1] else None

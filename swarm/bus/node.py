@@ -148,6 +148,18 @@ class Node:
                     out.append(parsed)
         return sorted(out)
 
+    def fleets(self, timeout: float = 1.0) -> list[str]:
+        """Names of the fleets with a live process reachable from this session."""
+        from swarm.bus.keys import ANY_FLEET_ALIVE, fleet_of
+
+        found = set()
+        for reply in self.session.liveliness().get(ANY_FLEET_ALIVE, timeout=timeout):
+            if reply.ok is not None:
+                f = fleet_of(str(reply.ok.key_expr))
+                if f:
+                    found.add(f)
+        return sorted(found)
+
     def close(self) -> None:
         for h in reversed(self._held):
             try:

@@ -1,9 +1,11 @@
 """Child processes of the supervisor: started in their own session, dying with their parent.
 
 Each child runs `python -m swarm ROLE ...` with one BLAS/OpenMP thread (2 cores shared by many
-processes), its output appended to a log file. On Linux the child asks the kernel to send it
-SIGTERM when the supervisor dies (PR_SET_PDEATHSIG), so even a SIGKILLed supervisor leaves no
-orphan behind.
+processes), its output appended to a log file. The child itself asks the kernel, first thing,
+to send it SIGTERM when the supervisor dies (`die_with_parent`, PR_SET_PDEATHSIG), and exits
+if the supervisor is already gone, so even a SIGKILLed supervisor leaves no orphan behind.
+(This is done in the child rather than in a `preexec_fn`, which is unsafe in a process that
+runs threads, as the supervisor's Zenoh session does.)
 """
 
 from __future__ import annotations
@@ -19,14 +21,22 @@ from pathlib import Path
 
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMEXPR_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
+PARENT_ENV = "SWARM_SUPERVISOR_PID"
+"""Environment variable naming the supervisor's pid in its children."""
 
 
-def _die_with_parent() -> None:  # runs in the child between fork and exec
+def die_with_parent() -> None:
+    """In a supervised child: get SIGTERM when the supervisor dies; exit if it already has."""
+    parent = os.environ.get(PARENT_ENV)
+    if not parent:
+        return
     try:
-        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
-    except OSError:  # not Linux: the supervisor's own cleanup has to do
-        pass
+    except (OSError, AttributeError):  # not Linux: the supervisor's own cleanup has to do
+        return
+    if os.getppid() != int(parent):  # the supervisor died before prctl took effect
+        sys.exit(143)
 
 
 @dataclass
@@ -40,15 +50,17 @@ class Child:
     restarts: int = 0
     started: float = 0.0
     exit_codes: list[int] = field(default_factory=list)
+    _terminated: bool = False
 
     def start(self) -> None:
-        env = {**os.environ, **THREAD_ENV}
+        env = {**os.environ, **THREAD_ENV, PARENT_ENV: str(os.getpid())}
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "ab") as out:
             self.proc = subprocess.Popen(
                 self.argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                env=env, start_new_session=True, preexec_fn=_die_with_parent)
+                env=env, start_new_session=True)
         self.started = time.monotonic()
+        self._terminated = False
 
     def poll(self) -> int | None:
         return None if self.proc is None else self.proc.poll()
@@ -57,8 +69,14 @@ class Child:
     def pid(self) -> int | None:
         return None if self.proc is None else self.proc.pid
 
+    def terminate(self) -> None:
+        """Send SIGTERM once (a second one could land in the child's interpreter teardown)."""
+        if self.proc is not None and self.proc.poll() is None and not self._terminated:
+            self.proc.terminate()
+            self._terminated = True
+
     def stop(self, timeout: float = 5.0, grace: float = 0.0) -> int | None:
-        """Wait `grace` s for it to exit by itself, then SIGTERM, then SIGKILL after `timeout`."""
+        """Wait `grace` s for it to exit by itself, SIGTERM (once), SIGKILL after `timeout`."""
         if self.proc is None:
             return None
         if grace > 0:
@@ -67,7 +85,7 @@ class Child:
             except subprocess.TimeoutExpired:
                 pass
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
+            self.terminate()
             try:
                 self.proc.wait(timeout)
             except subprocess.TimeoutExpired:

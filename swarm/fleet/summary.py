@@ -32,7 +32,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         "wall_seconds": round(wall, 3),
         "rtf": round(sim_seconds / wall, 3) if wall > 0 else 0.0,
         "deliveries": {
-            "total": sum(v.deliveries for v in views.values()),
+            "total": sum(sup.per_base.values()),
             "per_robot": {r: v.deliveries for r, v in views.items()},
             "per_base": {b.id: sup.per_base.get(b.id, 0) for b in sup.sc.world.bases},
         },
@@ -43,6 +43,8 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         "dropped_messages": {
             "world": int(end.get("dropped", 0)),
             "unknown_robot_cmds": int(end.get("unknown_cmds", 0)),
+            "future_tick_cmds": int(end.get("future_cmds", 0)),
+            "duplicate_cmds": int(end.get("duplicate_cmds", 0)),
             "robots": {r: v.dropped for r, v in views.items()},
         },
         "restarts": {c.name: c.restarts for c in children if c.name != "world"},
@@ -54,7 +56,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
             "events": str(rd / "events.jsonl"),
             "status": str(rd / "status.jsonl"),
             "summary": str(rd / "summary.json"),
-            "arena": str(rd / "arena.png"),
+            **({"arena": str(rd / "arena.png")} if (rd / "arena.png").exists() else {}),
             "logs": str(rd / "logs"),
         },
     }

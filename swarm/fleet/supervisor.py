@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import logging
+import signal
 import threading
 import time
 from dataclasses import dataclass
@@ -92,7 +93,8 @@ class Supervisor:
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
         self.episodes = episodes
-        self.listen = pick_listen(listen)
+        self.listen = pick_listen(listen or (scenario.bus.listen[0] if scenario.bus.listen
+                                             else None))
         self.on_update = on_update
         self.views = {r: RobotView(r) for r in scenario.robot_ids}
         self.world_alive = False
@@ -176,17 +178,20 @@ class Supervisor:
             self.views[rid].restarts = child.restarts
 
     def run(self) -> int:
+        """Run the fleet to its end; the exit code (0, 1 on a failure, 130/143 on a signal)."""
         rd = self.run_dir
         (rd / "logs").mkdir(parents=True, exist_ok=True)
+        bus = self.sc.bus
+        # The router first: if it cannot open (port in use), nothing of a run is left behind
+        # and the same --run-dir can be used again.
+        node = Node(SessionSpec(mode="router", listen=(self.listen,),
+                                multicast_scouting=bus.multicast_scouting,
+                                config_file=bus.zenoh_config), bus.fleet)
         resolved = cfgmod.merge(cfgmod.to_dict(self.sc), {"scenario": {"seed": self.seed}})
         cfg_path = rd / "config.toml"
         cfg_path.write_text(cfgmod.dumps_toml(resolved))
         self._events_file = open(rd / "events.jsonl", "a")
         self._status_file = open(rd / "status.jsonl", "a")
-        bus = self.sc.bus
-        node = Node(SessionSpec(mode="router", listen=(self.listen,),
-                                multicast_scouting=bus.multicast_scouting,
-                                config_file=bus.zenoh_config), bus.fleet)
         keys = node.keys
         node.subscribe(keys.events(), WorldEvent, self._on_event)
         node.subscribe(keys.all_status(), RobotStatus, self._on_status)
@@ -204,17 +209,17 @@ class Supervisor:
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common),
                            rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
         children = [world, *robots.values()]
-        interrupted = False
-        stop_sent = False
+        signalled: int | None = None
+        restore = _signals_raise_interrupt()
         try:
             for c in children:
                 c.start()
             self._write_processes(children)
             while not self._ended.is_set():
-                if (self.wall_seconds is not None and not stop_sent
-                        and time.monotonic() - self.wall_start >= self.wall_seconds):
-                    world.proc.terminate()  # the world finishes its tick and sends `end`
-                    stop_sent = True
+                started = self.started_wall
+                if (self.wall_seconds is not None and started is not None
+                        and time.monotonic() - started >= self.wall_seconds):
+                    world.terminate()  # the world finishes its tick and sends `end`
                 code = world.poll()
                 if code is not None and not self._ended.wait(1.0):
                     self.failures.append(f"world exited with code {code} before the end "
@@ -225,15 +230,15 @@ class Supervisor:
                 if self.on_update:
                     self.on_update(self)
                 self._ended.wait(0.05)
-        except KeyboardInterrupt:
-            interrupted = True
+        except Interrupted as e:
+            signalled = e.signum
+            _ignore_signals()  # a second Ctrl-C must not cut the clean-up short
+            world.terminate()
             if world.poll() is None:
-                world.proc.terminate()
                 self._ended.wait(10.0)
         finally:
             for c in robots.values():  # all at once, then wait for each
-                if c.poll() is None:
-                    c.proc.terminate()
+                c.terminate()
             for c in robots.values():
                 c.stop(timeout=3.0)
             # after `end` the world exits by itself; a SIGTERM during its interpreter's
@@ -242,6 +247,7 @@ class Supervisor:
             node.close()
             self._events_file.close()
             self._status_file.close()
+        interrupted = signalled is not None
         if world_code not in (0, None) and not self.failures and not interrupted:
             self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
         summary = build_summary(self, children, interrupted)
@@ -249,8 +255,9 @@ class Supervisor:
         tmp.write_text(json.dumps(summary, indent=2))
         tmp.replace(rd / "summary.json")
         self.summary = summary
+        restore()
         if interrupted:
-            return 130
+            return 128 + signalled
         return 1 if self.failures else 0
 
     def _check_robot(self, rid: str, c: Child, children: list[Child]) -> None:
@@ -271,6 +278,38 @@ class Supervisor:
             v.failed = True
             v.state = "failed"
             self.failures.append(f"robot {rid} exited with code {code} (see {c.log_path})")
+
+
+class Interrupted(Exception):
+    """SIGINT or SIGTERM reached the supervisor."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _signals_raise_interrupt():
+    """SIGINT and SIGTERM raise Interrupted in the main thread; returns a function that restores
+    the previous handlers. Does nothing outside the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):
+        raise Interrupted(signum)
+
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore() -> None:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+    return restore
+
+
+def _ignore_signals() -> None:
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
 
 
 def _with_restarts(argv: list[str], n: int) -> list[str]:

@@ -28,10 +28,8 @@ def test_json5_config_file_is_applied_first(tmp_path):
     f = tmp_path / "zenoh.json5"
     f.write_text('{ mode: "peer", scouting: { multicast: { enabled: true } } }')
     conf = build_config(SessionSpec(mode="client", config_file=str(f)))
-    text = str(conf)
     assert '"client"' in conf.get_json("mode")  # explicit options override the file
     assert conf.get_json("scouting/multicast/enabled") == "false"
-    assert text
 
 
 def test_invalid_json5_file(tmp_path):

@@ -98,6 +98,10 @@ def test_sigkilled_robot_is_restarted(tmp_path, endpoint):
     kinds = [e["kind"] for e in evs if e["robot"] == "r1"]
     assert "robot_lost" in kinds and "robot_joined" in kinds
     assert kinds.index("robot_lost") < kinds.index("robot_joined")
+    # lockstep: the clock stood still while the robot was restarted
+    lost = next(e for e in evs if e["kind"] == "robot_lost")
+    joined = next(e for e in evs if e["kind"] == "robot_joined")
+    assert lost["tick"] == joined["tick"]
     s = summary(tmp_path)
     assert s["completed"] and s["restarts"]["r1"] == 1
 
@@ -123,6 +127,7 @@ def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, 
                 cmd_pub.put_raw(payload)
                 perc_pub.put_raw(payload)
             ghost.put(Command(tick=0))
+            cmd_pub.put(Command(tick=10**9, motor=(-1.0, 1.0)))  # a tick nobody has seen
             statuses.wait(lambda k, st: st.dropped == len(bad))
         out, err = proc.communicate(timeout=120)
     finally:
@@ -133,6 +138,7 @@ def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, 
     assert s["dropped_messages"]["world"] == len(bad)
     assert s["dropped_messages"]["robots"]["r1"] == len(bad)
     assert s["dropped_messages"]["unknown_robot_cmds"] == 1
+    assert s["dropped_messages"]["future_tick_cmds"] == 1
     assert s["restarts"]["r1"] == 0 and s["late_commands"]["total"] == 0
     # Same seed in lockstep: the disturbed run's events equal the clean run's up to its end.
     clean = [e for e in without_wall(events(rd)) if e["kind"] != "end"]
@@ -225,4 +231,27 @@ def test_realtime_fleet_runs_at_wall_clock_pace(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     s = summary(tmp_path)
     assert s["clock"] == "realtime" and s["completed"]
-    assert 0 < s["sim_seconds"] <= s["wall_seconds"] * 1.05 + 0.2  # never ahead of the wall clock
+    # never ahead of the wall clock, and not stalled either
+    assert 0.25 * s["wall_seconds"] < s["sim_seconds"] <= s["wall_seconds"] * 1.05 + 0.2
+
+
+def test_sigterm_to_supervisor_stops_cleanly_with_a_summary(tmp_path, endpoint):
+    proc = swarm_bg("up", CTF1, "--wall-seconds", "120", "--run-dir", str(tmp_path),
+                    "--listen", endpoint, "--quiet")
+    try:
+        statuses = Waiter()
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf1") as node:
+            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+            statuses.wait(lambda k, st: True)
+        pids = [p["pid"] for p in json.loads((tmp_path / "processes.json").read_text()).values()]
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 128 + signal.SIGTERM, out + err
+    assert [p for p in pids if _pid_alive(p)] == []
+    s = summary(tmp_path)
+    assert s["interrupted"] and s["exit_codes"]["r1"] == [0] and s["exit_codes"]["world"] == [0]
+    assert events(tmp_path)[-1]["kind"] == "end"

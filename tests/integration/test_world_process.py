@@ -50,7 +50,7 @@ def test_late_robot_keeps_its_command_and_is_recorded(tmp_path, endpoint):
 
         node.subscribe(node.keys.perception("r1"), Perception, on_perception)
         node.declare_alive("robot", "r1")
-        proc = swarm_bg("world", config(tmp_path, lockstep_deadline=0.2), "--connect", endpoint,
+        proc = swarm_bg("world", config(tmp_path, lockstep_deadline=1.0), "--connect", endpoint,
                         "--sim-seconds", "2")
         try:
             end = evs.wait(lambda k, e: e.kind == "end", timeout=120)[1]
