@@ -75,6 +75,9 @@ class ObjectConfig:
     """Lateral friction coefficient of the object's surface."""
     position: tuple[float, float] | None = _p(None)
     """Start (x, y); a random free place when absent."""
+    region: tuple[tuple[float, float], tuple[float, float]] | None = _p(None)
+    """Corners ((x0, y0), (x1, y1)) of the area where the object is placed at random and
+    respawned after a delivery; the whole arena when absent."""
     count: int = _p(1, lo=1, hi=1000)
     """How many such objects."""
 
@@ -345,6 +348,13 @@ def _check(sc: Scenario) -> None:
             raise ConfigError(f"world.bases.{b.id}.colour: {b.colour!r} is out of range; "
                               "give three values in [0, 1]")
     for i, o in enumerate(sc.world.objects):
+        if o.region is not None:
+            (x0, y0), (x1, y1) = o.region
+            if not (x0 < x1 and y0 < y1):
+                raise ConfigError(f"world.objects[{i}].region: {o.region!r} needs x0 < x1 and "
+                                  "y0 < y1")
+            if x0 < -sx / 2 or x1 > sx / 2 or y0 < -sy / 2 or y1 > sy / 2:
+                raise ConfigError(f"world.objects[{i}].region: {o.region!r} is outside the arena")
         if o.position is not None and (abs(o.position[0]) >= sx / 2 - o.width / 2
                                        or abs(o.position[1]) >= sy / 2 - o.width / 2):
             raise ConfigError(f"world.objects[{i}].position: {o.position!r} is outside the arena")

@@ -28,10 +28,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
 from swarm.config import ArenaConfig, BaseConfig, ObjectConfig, Scenario
 from world.body import geometry
+from world.engine import pybullet as p
 
 log = logging.getLogger(__name__)
 
@@ -77,6 +77,11 @@ class ObjectBody:
 def object_footprint(shape: str, width: float) -> float:
     """Radius of a circle covering an upright object of this shape and width from above."""
     return width / math.sqrt(2.0) if shape == "cube" else width / 2.0
+
+
+def object_name(index: int, shape: str, width: float) -> str:
+    """How messages name an object: "object 3 (cylinder, width 0.2 m)"."""
+    return f"object {index} ({shape}, width {width:g} m)"
 
 
 def expand_objects(objects: Sequence[ObjectConfig]) -> list[ObjectConfig]:
@@ -168,18 +173,23 @@ def wake(client: int, obj: ObjectBody) -> None:
 
 def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius: float,
                occupied: np.ndarray, bases: np.ndarray, avoid_bases: bool = True,
-               max_tries: int = 5000) -> tuple[float, float]:
+               max_tries: int = 5000, what: str = "a disc") -> tuple[float, float]:
     """A random (x, y) inside the walls where a disc of `radius` overlaps nothing.
 
     occupied: (K, 3) discs (x, y, r) already taken by robots and objects; bases: (B, 3) discs
     (x, y, r) to keep out of when `avoid_bases` (a new object must not count as delivered).
     Draws only from `rng`. If no free place is found in `max_tries`, returns the least crowded
-    candidate seen and logs a warning rather than stopping the run.
+    candidate seen and logs a warning rather than stopping the run. Raises ValueError, naming
+    `what` is being placed and the arena's size, when the disc cannot fit inside the walls at all.
     """
     hx = arena_size[0] / 2 - radius - PLACE_MARGIN
     hy = arena_size[1] / 2 - radius - PLACE_MARGIN
     if hx <= 0 or hy <= 0:
-        raise ValueError(f"a disc of radius {radius:.2f} m does not fit in arena {arena_size}")
+        sx, sy = arena_size
+        raise ValueError(
+            f"{what} does not fit an arena of {sx:g} x {sy:g} m: it needs a free disc of radius "
+            f"{radius:.2f} m at least {PLACE_MARGIN:g} m from the walls (an arena side of at "
+            f"least {2 * (radius + PLACE_MARGIN):.2f} m); make world.arena.size larger")
     occupied = np.asarray(occupied, dtype=float).reshape(-1, 3)
     bases = np.asarray(bases, dtype=float).reshape(-1, 3)
     best, best_gap = (0.0, 0.0), -math.inf
@@ -197,8 +207,8 @@ def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius
             return x, y
         if gap > best_gap:
             best, best_gap = (x, y), gap
-    log.warning("no free place for a disc of radius %.2f m after %d tries; using the least "
-                "crowded one (gap %.3f m)", radius, max_tries, best_gap)
+    log.warning("no free place for %s (radius %.2f m) after %d tries; using the least "
+                "crowded one (gap %.3f m)", what, radius, max_tries, best_gap)
     return best
 
 
@@ -223,16 +233,17 @@ def initial_places(scenario: Scenario, rng: np.random.Generator,
     for r, f in zip(scenario.robots, foot):
         if r.position is None:
             x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
-                              avoid_bases=False)
+                              avoid_bases=False, what=f"robot {r.id!r}")
             occupied.append((x, y, f))
         else:
             x, y = r.position
         yaw = math.radians(r.yaw) if r.yaw is not None else float(rng.uniform(-math.pi, math.pi))
         robots.append((x, y, yaw))
     placed: list[Pose] = []
-    for o, f in zip(objects, obj_foot):
+    for j, (o, f) in enumerate(zip(objects, obj_foot)):
         if o.position is None:
-            x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs)
+            x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
+                              what=object_name(j, o.shape, o.width))
             occupied.append((x, y, f))
             yaw = float(rng.uniform(-math.pi, math.pi))
         else:

@@ -17,10 +17,35 @@ Heterogeneity is physical, never a lookup table. `motor_power` (kg, "heaviest ma
 sets the wheels' torque limit: total drive force F = motor_power · g · floor_friction ·
 REFERENCE_OBJECT_FRICTION, i.e. exactly what it takes to slide `motor_power` kg of the most
 grippy object of Tab. 9.3 (friction 1.0) over this floor; lighter or more slippery objects need
-less (f·F_floor·m·g). Whether a push succeeds is then decided by the solver. Traction must not
-be what limits a strong motor, so the tyres' friction is raised with the drive force until the
-wheels can transmit 1.5 F before slipping. `motor_speed` and `turn_speed` scale the velocity
-targets of the wheels through differential drive: motor[0] → forward speed, motor[1] → yaw rate.
+less (f·F_floor·m·g). Whether a push succeeds is then decided by the solver. `motor_speed` and
+`turn_speed` scale the velocity targets of the wheels through differential drive: motor[0] →
+forward speed, motor[1] → yaw rate.
+
+What keeps that threshold sharp (tests/world/test_body.py: 0.8x the needed power does not creep,
+1.2x pushes at speed, for 1-20 kg and friction 0.5-1.0, with 10 solver iterations; narrow
+tall objects, e.g. 0.04 m wide and 0.18 m high, tip over when pushed and then roll, as they
+should):
+
+- no vertical friction on chassis and jaws (anisotropic friction [1, 1, 0] in the chassis
+  frame). The vertical friction at a pushing face is statically indeterminate, and PyBullet's
+  iterative solver picked arbitrary values: it lifted a pushed object by up to a fifth of its
+  weight (so 0.8x the needed force slid it: the "creep") or hung the robot's nose on a heavy
+  object (taking the load off the wheels: the 20 kg stall). Horizontal friction (robots and
+  objects sliding along the chassis or the jaws) is unchanged.
+- the wheels carry the reflected rotor inertia of a gear motor (GEAR_INERTIA; a bare 0.5 kg
+  sphere has 1.3e-3 kg·m², a geared motor adds about ten times that at the wheel). Without it
+  the wheels are 50-100x lighter than chassis and object, the sequential-impulse solver does not
+  converge in 10 iterations, and the motor delivered about 2/3 of its torque limit while
+  pushing hard: a 20 kg object went at 4 cm/s whatever the power.
+- traction: the tyres' friction is raised with the drive force until the wheels can transmit
+  TRACTION_MARGIN · F before slipping, on the load they keep while pushing with F: the push
+  acts at PUSH_HEIGHT above the floor and tips load from the wheels onto the rear caster
+  (F · PUSH_HEIGHT / wheelbase). PyBullet caps the combined friction coefficient at
+  MAX_COMBINED_FRICTION, so a robot too light for its motor_power cannot transmit it: its drive
+  force is then limited to what the tyres transmit (a warning is logged), rather than letting
+  the wheels spin and hammer the object forward in stick-slip. The default 9 kg chassis
+  transmits up to about 200 N: motor_power 25 on the default floor (friction 0.8), 20 on a
+  floor of friction 1.0.
 
 Departures: the Pioneer2DX has a rear caster only; the front anti-tip caster is added so that a
 lifted load cannot tip the body onto its jaws (which would make lifting a matter of luck).
@@ -28,12 +53,14 @@ lifted load cannot tip the body onto its jaws (which would make lifting a matter
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 
-import pybullet as p
-
 from swarm.config import MorphologyConfig
+from world.engine import pybullet as p
+
+log = logging.getLogger(__name__)
 
 G = 9.81
 """Gravity, m/s²."""
@@ -58,13 +85,24 @@ JAW_HEIGHT = 0.12
 BARB_DEPTH = 0.03
 """How far a barb (form "barb") reaches inwards from each jaw's tip, metres (at most span/4)."""
 CHASSIS_FRICTION = 0.5
-"""Lateral friction of chassis and jaws."""
+"""Lateral friction of chassis and jaws (horizontal only, see CHASSIS_ANISOTROPY)."""
+CHASSIS_ANISOTROPY = (1.0, 1.0, 0.0)
+"""Friction scale along the chassis' x, y, z: no vertical friction on chassis and jaws."""
 REFERENCE_OBJECT_FRICTION = 1.0
 """Object friction for which `motor_power` kg is exactly the pushing limit (top of Tab. 9.3)."""
 TRACTION_MARGIN = 1.5
-"""Tyre grip is at least this multiple of the drive force."""
+"""Tyre grip (on the load the wheels keep while pushing) is at least this multiple of the drive
+force."""
+PUSH_HEIGHT = 0.05
+"""Height above the floor at which a pushed object's reaction acts on the chassis front,
+metres (the resultant of the contact points measured 0.02-0.09 m for Tab. 9.3 objects)."""
 MIN_WHEEL_FRICTION = 1.0
 """Lowest tyre friction coefficient."""
+MAX_COMBINED_FRICTION = 10.0
+"""PyBullet clamps the product of two surfaces' friction coefficients to this."""
+GEAR_INERTIA = 0.012
+"""Reflected rotor inertia of each wheel's gear motor about the axle, kg·m² (rotor about
+3e-5 kg·m² times a gear ratio of 20 squared); added to the wheel's own inertia."""
 LED_LEVELS = 16
 """The LED colour changes only when the shown value moves to another of these levels."""
 
@@ -94,8 +132,11 @@ class BodyGeometry:
     wheel_x: float
     track: float
     """Distance between the wheels' contact points, metres."""
+    rated_force: float
+    """Drive force that `motor_power` stands for, N."""
     drive_force: float
-    """Total force the wheels can exert, N."""
+    """Total force the wheels can exert, N: the rated force unless the robot is too light for
+    its tyres to transmit it (then what they can)."""
     wheel_torque: float
     """Torque limit of each wheel motor, N·m."""
     wheel_friction: float
@@ -110,14 +151,23 @@ def geometry(m: MorphologyConfig, floor_friction: float) -> BodyGeometry:
     base_z = GROUND_CLEARANCE + (height - GROUND_CLEARANCE) / 2
     wheel_x = WHEEL_X_FRACTION * length
     track = width - 2 * WHEEL_RADIUS
-    drive_force = m.motor_power * G * floor_friction * REFERENCE_OBJECT_FRICTION
+    rated_force = m.motor_power * G * floor_friction * REFERENCE_OBJECT_FRICTION
     total_mass = m.mass + 2 * WHEEL_MASS + CASTER_MASS
-    # share of the weight on the wheels (centre of mass at the chassis centre, rear caster behind)
+    # load on the wheels: their share of the weight (centre of mass at the chassis centre, rear
+    # caster behind), less what pushing with force F at PUSH_HEIGHT tips onto the rear caster
     caster_x = -length / 2 + CASTER_RADIUS + 0.02
-    share = -caster_x / (wheel_x - caster_x)
-    normal = share * total_mass * G
-    wheel_friction = max(MIN_WHEEL_FRICTION,
-                         TRACTION_MARGIN * drive_force / (max(floor_friction, 1e-3) * normal))
+    wheelbase = wheel_x - caster_x
+    static = -caster_x / wheelbase * total_mass * G
+    floor = max(floor_friction, 1e-3)
+    max_wheel_friction = max(MIN_WHEEL_FRICTION, MAX_COMBINED_FRICTION / floor)
+    grip = max_wheel_friction * floor  # best combined tyre-floor coefficient
+    # the largest F that the best tyres transmit with the margin on the load left while pushing
+    # with F: TRACTION_MARGIN·F = grip·(static − F·h/wheelbase)
+    grip_force = grip * static / (TRACTION_MARGIN + grip * PUSH_HEIGHT / wheelbase)
+    drive_force = min(rated_force, grip_force)
+    normal = max(static - drive_force * PUSH_HEIGHT / wheelbase, 0.1 * static)
+    wheel_friction = max(MIN_WHEEL_FRICTION, TRACTION_MARGIN * drive_force / (floor * normal))
+    wheel_friction = min(wheel_friction, max_wheel_friction)
     half_span = m.gripper_span / 2
     front = length / 2
     reach_x = front + m.gripper_length
@@ -127,8 +177,8 @@ def geometry(m: MorphologyConfig, floor_friction: float) -> BodyGeometry:
         jaw_depth=m.gripper_length, half_span=half_span,
         jaw_top=GROUND_CLEARANCE + JAW_HEIGHT,
         barb=min(BARB_DEPTH, m.gripper_span / 4) if m.form == "barb" else 0.0,
-        wheel_x=wheel_x, track=track, drive_force=drive_force,
-        wheel_torque=drive_force / 2 * WHEEL_RADIUS, wheel_friction=min(wheel_friction, 10.0),
+        wheel_x=wheel_x, track=track, rated_force=rated_force, drive_force=drive_force,
+        wheel_torque=drive_force / 2 * WHEEL_RADIUS, wheel_friction=wheel_friction,
         total_mass=total_mass,
         footprint=math.hypot(max(reach_x, length / 2), reach_y),
     )
@@ -153,6 +203,10 @@ class RobotBody:
         self.client = client
         self.morphology = morphology
         self.geom = geometry(morphology, floor_friction)
+        if self.geom.drive_force < self.geom.rated_force * (1 - 1e-9):
+            log.warning("a %.1f kg robot cannot transmit motor_power %.1f kg on this floor: its "
+                        "tyres let it push at most %.1f kg", morphology.mass, morphology.motor_power,
+                        self.geom.drive_force / (G * floor_friction * REFERENCE_OBJECT_FRICTION))
         self.body = self._build(xy, yaw)
         self._drive: tuple[float, float] | None = None
         self._led: int | None = None
@@ -221,10 +275,15 @@ class RobotBody:
             linkJointTypes=[p.JOINT_REVOLUTE, p.JOINT_REVOLUTE, p.JOINT_FIXED],
             linkJointAxis=[[0, 0, 1], [0, 0, 1], [0, 0, 1]],
             physicsClientId=c)
-        p.changeDynamics(body, -1, lateralFriction=CHASSIS_FRICTION, linearDamping=0.0,
+        p.changeDynamics(body, -1, lateralFriction=CHASSIS_FRICTION,
+                         anisotropicFriction=list(CHASSIS_ANISOTROPY), linearDamping=0.0,
                          angularDamping=0.0, physicsClientId=c)
+        sphere = 0.4 * WHEEL_MASS * WHEEL_RADIUS ** 2
         for wheel in (LEFT_WHEEL, RIGHT_WHEEL):
-            p.changeDynamics(body, wheel, lateralFriction=g.wheel_friction, physicsClientId=c)
+            # the link's z axis is the axle (see wheel_orn)
+            p.changeDynamics(body, wheel, lateralFriction=g.wheel_friction,
+                             localInertiaDiagonal=[sphere, sphere, sphere + GEAR_INERTIA],
+                             physicsClientId=c)
         p.changeDynamics(body, CASTER_LINK, lateralFriction=0.0, rollingFriction=0.0,
                          spinningFriction=0.0, physicsClientId=c)
         # PyBullet starts revolute joints with a strong default velocity motor; replace it

@@ -36,10 +36,10 @@ import logging
 import math
 
 import numpy as np
-import pybullet as p
 
 from world.arena import ObjectBody, wake
 from world.body import BodyGeometry, G
+from world.engine import pybullet as p
 
 log = logging.getLogger(__name__)
 

@@ -10,9 +10,9 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
 
 from world.arena import WALL_THICKNESS
+from world.engine import pybullet as p
 
 CAMERA_FOV = 40.0
 """Vertical field of view of the camera, degrees."""

@@ -34,7 +34,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
 
 from swarm.config import Scenario
 from swarm.protocol import (
@@ -55,9 +54,11 @@ from world.arena import (
     expand_objects,
     free_place,
     initial_places,
+    object_name,
     place_object,
 )
 from world.body import G, RobotBody
+from world.engine import pybullet as p
 from world.gripper import Gripper, between_jaws
 from world.perception import (
     BaseInfo,
@@ -72,6 +73,8 @@ log = logging.getLogger(__name__)
 
 CONTACT_DISTANCE = 1e-3
 """Contact points further apart than this (m) do not count as touching."""
+MAX_PENDING_EVENTS = 256
+"""Most events queued for one robot (a frozen one may collect some); the oldest go first."""
 
 
 class Simulation:
@@ -218,7 +221,12 @@ class Simulation:
         self._deliveries(event)
         for e in events:
             if e.robot:
-                self._pending[self._index[e.robot]].append(e)
+                queue = self._pending[self._index[e.robot]]
+                queue.append(e)
+                if len(queue) > MAX_PENDING_EVENTS:
+                    log.warning("robot %s has %d unread events; dropping the oldest (%s at tick "
+                                "%d)", e.robot, len(queue), queue[0].kind, queue[0].tick)
+                    del queue[0]
         return events
 
     def _control(self, event) -> None:
@@ -322,7 +330,8 @@ class Simulation:
         occupied += [(*self._obj_pos[k, :2], o.footprint)
                      for k, o in enumerate(self._objects) if k != j]
         x, y = free_place(self._rng, self.scenario.world.arena.size, obj.footprint,
-                          np.array(occupied), self._base_discs)
+                          np.array(occupied), self._base_discs,
+                          what=object_name(j, obj.shape, obj.width))
         yaw = float(self._rng.uniform(-math.pi, math.pi))
         place_object(self._client, obj, (x, y), yaw)
         self._obj_pos[j] = (x, y, obj.rest_z)
@@ -334,7 +343,12 @@ class Simulation:
 
     def perceptions(self) -> dict[str, Perception]:
         """Every robot's perception at the current tick (frozen robots too); each one carries
-        the robot's own events since its previous perception."""
+        the robot's own events since its previous perception.
+
+        A frozen robot's process is gone, so nobody receives its perceptions: its events (e.g.
+        the delivery its last push made, in the very tick it was lost) stay queued, and its
+        perceptions carry none, until it is unfrozen; its first perception after that carries
+        them all, with their original tick and time."""
         heading = np.stack([np.cos(self._rob_yaw), np.sin(self._rob_yaw)], axis=1)
         v = (self._rob_vel[:, :2] * heading).sum(axis=1)
         selves = [SelfState(v=float(v[i]), w=float(self._rob_angvel[i, 2]), gripper=g.state,
@@ -345,7 +359,9 @@ class Simulation:
                         robot_ground_z=self._rob_pos[:, 2] - self._base_z,
                         robot_yaw=self._rob_yaw, object_xyz=self._obj_pos,
                         object_yaw=self._obj_yaw)
-        events, self._pending = self._pending, [[] for _ in self.robot_ids]
+        frozen = [body.frozen for body in self._robots]
+        events = [[] if f else queue for queue, f in zip(self._pending, frozen)]
+        self._pending = [queue if f else [] for queue, f in zip(self._pending, frozen)]
         return perceive(self.tick, self.t, snap, self.robot_ids, self._range, self._fov,
                         [cmd.led for cmd in self._cmds], selves, self._object_info, self._bases,
                         events)

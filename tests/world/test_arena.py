@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from swarm.config import ObjectConfig
-from world.arena import PLACE_MARGIN, expand_objects, free_place
+from swarm.config import ObjectConfig, from_dict
+from world.arena import PLACE_MARGIN, expand_objects, free_place, initial_places
 
 
 def test_free_place_avoids_discs_bases_and_walls():
@@ -37,3 +38,16 @@ def test_free_place_is_deterministic_per_seed():
 def test_expand_objects_keeps_config_order():
     objs = expand_objects([ObjectConfig(shape="cube", count=2), ObjectConfig(shape="sphere")])
     assert [o.shape for o in objs] == ["cube", "cube", "sphere"]
+
+
+def test_what_does_not_fit_is_named_with_the_arena_size():
+    with pytest.raises(ValueError, match=r"robot 'r1' does not fit an arena of 0\.7 x 2 m: .*"
+                                         r"radius 0\.39 m"):
+        free_place(np.random.default_rng(0), (0.7, 2.0), 0.39, np.zeros((0, 3)), np.zeros((0, 3)),
+                   what="robot 'r1'")
+    sc = from_dict({"world": {"arena": {"size": [1.2, 1.2]},
+                              "objects": [{"shape": "cube", "width": 1.0}]},
+                    "robots": [{"id": "r1", "position": [0.0, 0.0]}]})
+    with pytest.raises(ValueError, match=r"object 0 \(cube, width 1 m\) does not fit an arena "
+                                         r"of 1\.2 x 1\.2 m.*make world.arena.size larger"):
+        initial_places(sc, np.random.default_rng(0), np.zeros((0, 3)))

@@ -8,18 +8,41 @@ import pytest
 
 from swarm.config import MorphologyConfig
 from swarm.protocol import Command
-from world.body import REFERENCE_OBJECT_FRICTION, G, geometry
+from world.body import (
+    CASTER_RADIUS,
+    MAX_COMBINED_FRICTION,
+    PUSH_HEIGHT,
+    REFERENCE_OBJECT_FRICTION,
+    TRACTION_MARGIN,
+    G,
+    geometry,
+)
 
 FRONT = 0.22  # default chassis length / 2
 
 
 def test_drive_force_follows_motor_power_and_tyres_have_traction():
-    for power in (0.3, 3.0, 6.0, 20.0):
+    for power in (0.3, 3.0, 6.0, 20.0, 25.0):
         g = geometry(MorphologyConfig(motor_power=power), floor_friction=0.8)
         assert g.drive_force == pytest.approx(power * G * 0.8 * REFERENCE_OBJECT_FRICTION)
+        assert g.drive_force == g.rated_force
         assert g.wheel_torque == pytest.approx(g.drive_force / 2 * 0.08)
-        # tyre grip on (a conservative share of) the weight exceeds the drive force
-        assert g.wheel_friction * 0.8 * g.total_mass * G * 0.6 > g.drive_force
+        # the tyres grip with the margin on the load the wheels keep while pushing with the full
+        # drive force (part of the weight tips onto the rear caster)
+        caster_x = -g.length / 2 + CASTER_RADIUS + 0.02
+        wheelbase = g.wheel_x - caster_x
+        load = -caster_x / wheelbase * g.total_mass * G - g.drive_force * PUSH_HEIGHT / wheelbase
+        assert g.wheel_friction * 0.8 * load >= TRACTION_MARGIN * g.drive_force * (1 - 1e-9)
+
+
+def test_robot_too_light_for_its_motor_is_limited_by_its_tyres():
+    heavy = geometry(MorphologyConfig(motor_power=40.0), floor_friction=0.8)
+    light = geometry(MorphologyConfig(motor_power=16.0, mass=3.0), floor_friction=0.8)
+    for g in (heavy, light):
+        assert g.drive_force < g.rated_force
+        assert g.wheel_friction * 0.8 == pytest.approx(MAX_COMBINED_FRICTION)
+    assert heavy.drive_force > 20.0 * G * 0.8  # the default chassis still transmits > 20 kg
+    assert light.drive_force < heavy.drive_force
 
 
 def test_robot_drives_forward_at_its_motor_speed(make_sim, drive):
@@ -51,15 +74,61 @@ def test_turn_command_turns_left_at_turn_speed(make_sim, drive):
     assert sim.perceptions()["a"].self_state.w == pytest.approx(1.0, rel=0.05)
 
 
-def _push(make_sim, drive, power: float, mass: float, seconds: float = 3.0):
+def _push(make_sim, drive, power: float, mass: float, seconds: float = 3.0,
+          friction: float = 0.6):
     sim = make_sim([{"id": "a", "position": [0, 0], "yaw": 0.0,
                      "morphology": {"motor_power": power}}],
-                   objects=[{"shape": "cylinder", "width": 0.2, "mass": mass, "friction": 0.6,
-                             "position": [FRONT + 0.1 + 0.01, 0.0]}])
+                   objects=[{"shape": "cylinder", "width": 0.2, "mass": mass,
+                             "friction": friction, "position": [FRONT + 0.1 + 0.01, 0.0]}])
     x0 = sim.truth().objects[0].x
     drive(sim, round(seconds / 0.1), {"a": Command(0, motor=(1.0, 0.0))})
     tr = sim.truth()
     return tr.objects[0].x - x0, tr.robots[0].x, sim.perceptions()["a"].self_state
+
+
+def _push_track(make_sim, drive, power: float, mass: float, friction: float,
+                times: tuple[float, ...]) -> list[float]:
+    """How far the object has moved at each of `times` (s) while the robot drives into it."""
+    sim = make_sim([{"id": "a", "position": [0, 0], "yaw": 0.0,
+                     "morphology": {"motor_power": power}}],
+                   objects=[{"shape": "cylinder", "width": 0.2, "mass": mass,
+                             "friction": friction, "position": [FRONT + 0.1 + 0.01, 0.0]}])
+    x0 = sim.truth().objects[0].x
+    moved, ticks = [], 0
+    for t in times:
+        drive(sim, round(t / 0.1) - ticks, {"a": Command(0, motor=(1.0, 0.0))})
+        ticks = round(t / 0.1)
+        moved.append(sim.truth().objects[0].x - x0)
+    return moved
+
+
+# (mass kg, friction): Tab. 9.3's heaviest and grippiest, a light one, and our heaviest; the
+# power needed to push each is mass · friction (kg)
+THRESHOLD_CASES = [(1.0, 1.0), (5.0, 1.0), (20.0, 1.0)]
+
+
+@pytest.mark.parametrize(("mass", "friction"), THRESHOLD_CASES)
+def test_too_weak_robot_does_not_creep_a_heavy_object(make_sim, drive, mass, friction):
+    # 0.8x the needed power: the bump shoves the object a few cm, then it must stay put for a
+    # minute (it used to creep 0.3-0.8 m as the solver lifted it or hung the robot on it)
+    after_bump, after_minute = _push_track(make_sim, drive, 0.8 * mass * friction, mass,
+                                           friction, (1.0, 60.0))
+    assert abs(after_minute) < 0.06
+    assert abs(after_minute - after_bump) < 0.03
+
+
+@pytest.mark.parametrize(("mass", "friction"), THRESHOLD_CASES)
+def test_slightly_stronger_robot_pushes_at_speed(make_sim, drive, mass, friction):
+    # 1.2x the needed power: the object goes along at well over half the motor speed (0.2 m/s)
+    (moved,) = _push_track(make_sim, drive, 1.2 * mass * friction, mass, friction, (5.0,))
+    assert moved > 0.6
+
+
+@pytest.mark.parametrize(("mass", "friction", "ratio"), [(20.0, 1.0, 1.5), (15.0, 0.6, 2.0)])
+def test_heavy_object_moves_with_a_margin_of_power(make_sim, drive, mass, friction, ratio):
+    # it used to stall: the wheels' motors reached 2/3 of their torque (solver not converged)
+    (moved,) = _push_track(make_sim, drive, ratio * mass * friction, mass, friction, (5.0,))
+    assert moved > 0.6
 
 
 def test_strong_robot_pushes_a_two_kg_object(make_sim, drive):

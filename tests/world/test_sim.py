@@ -75,6 +75,22 @@ def test_frozen_robot_stays_put_and_ignores_commands(make_sim, drive):
     assert sim.truth().robots[0].x - x0 > 0.1
 
 
+def test_frozen_robot_gets_its_events_when_it_comes_back(make_sim, drive):
+    sim = _pusher_scene(make_sim)
+    ev = []
+    while not ev:  # push until the object enters the base
+        ev = drive(sim, 1, {"b": Command(0, motor=(1.0, 0.0))})
+    assert [(e.kind, e.robot) for e in ev][0] == ("delivered", "b")
+    sim.freeze("b")  # b's process dies before it has perceived its delivery
+    for _ in range(3):  # the world goes on perceiving (and not sending) for frozen b
+        assert sim.perceptions()["b"].events == ()
+        drive(sim, 1)
+    sim.unfreeze("b")
+    back = sim.perceptions()["b"].events
+    assert [(e.kind, e.tick) for e in back] == [("delivered", ev[0].tick)]
+    assert sim.perceptions()["b"].events == ()
+
+
 def test_frozen_robot_is_not_shoved(make_sim, drive):
     sim = make_sim([{"id": "a", "position": [0.5, 0], "yaw": 0.0},
                     {"id": "b", "position": [-0.3, 0], "yaw": 0.0,
