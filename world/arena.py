@@ -173,8 +173,13 @@ def wake(client: int, obj: ObjectBody) -> None:
 
 def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius: float,
                occupied: np.ndarray, bases: np.ndarray, avoid_bases: bool = True,
-               max_tries: int = 5000, what: str = "a disc") -> tuple[float, float]:
+               max_tries: int = 5000, what: str = "a disc",
+               region: tuple[tuple[float, float], tuple[float, float]] | None = None
+               ) -> tuple[float, float]:
     """A random (x, y) inside the walls where a disc of `radius` overlaps nothing.
+
+    With `region` ((x0, y0), (x1, y1)) the centre is drawn inside that rectangle too (clipped to
+    the walls), e.g. to keep objects in the part of the field the thesis puts them in (§8.6.1).
 
     occupied: (K, 3) discs (x, y, r) already taken by robots and objects; bases: (B, 3) discs
     (x, y, r) to keep out of when `avoid_bases` (a new object must not count as delivered).
@@ -190,11 +195,19 @@ def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius
             f"{what} does not fit an arena of {sx:g} x {sy:g} m: it needs a free disc of radius "
             f"{radius:.2f} m at least {PLACE_MARGIN:g} m from the walls (an arena side of at "
             f"least {2 * (radius + PLACE_MARGIN):.2f} m); make world.arena.size larger")
+    x_lo, x_hi, y_lo, y_hi = -hx, hx, -hy, hy
+    if region is not None:
+        (x0, y0), (x1, y1) = region
+        x_lo, x_hi = max(x_lo, x0), min(x_hi, x1)
+        y_lo, y_hi = max(y_lo, y0), min(y_hi, y1)
+        if x_lo > x_hi or y_lo > y_hi:
+            raise ValueError(f"{what}: its region {region!r} leaves no room inside the walls "
+                             f"for a disc of radius {radius:.2f} m")
     occupied = np.asarray(occupied, dtype=float).reshape(-1, 3)
     bases = np.asarray(bases, dtype=float).reshape(-1, 3)
-    best, best_gap = (0.0, 0.0), -math.inf
+    best, best_gap = ((x_lo + x_hi) / 2, (y_lo + y_hi) / 2), -math.inf
     for _ in range(max_tries):
-        x, y = float(rng.uniform(-hx, hx)), float(rng.uniform(-hy, hy))
+        x, y = float(rng.uniform(x_lo, x_hi)), float(rng.uniform(y_lo, y_hi))
         gap = math.inf
         if len(occupied):
             d = np.hypot(occupied[:, 0] - x, occupied[:, 1] - y) - occupied[:, 2] - radius
@@ -243,7 +256,7 @@ def initial_places(scenario: Scenario, rng: np.random.Generator,
     for j, (o, f) in enumerate(zip(objects, obj_foot)):
         if o.position is None:
             x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
-                              what=object_name(j, o.shape, o.width))
+                              what=object_name(j, o.shape, o.width), region=o.region)
             occupied.append((x, y, f))
             yaw = float(rng.uniform(-math.pi, math.pi))
         else:

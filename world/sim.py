@@ -108,6 +108,7 @@ class Simulation:
             self._robots.append(body)
             self._grippers.append(Gripper(c, body.body, body.geom, r.morphology.closing_force,
                                           r.morphology.lifting_force))
+        self._object_cfgs = expand_objects(w.objects)
         self._objects: list[ObjectBody] = [
             build_object(c, j, cfg, (x, y), yaw)
             for j, (cfg, (x, y, yaw)) in enumerate(zip(expand_objects(w.objects), object_poses))]
@@ -331,7 +332,8 @@ class Simulation:
                      for k, o in enumerate(self._objects) if k != j]
         x, y = free_place(self._rng, self.scenario.world.arena.size, obj.footprint,
                           np.array(occupied), self._base_discs,
-                          what=object_name(j, obj.shape, obj.width))
+                          what=object_name(j, obj.shape, obj.width),
+                          region=self._object_cfgs[j].region)
         yaw = float(self._rng.uniform(-math.pi, math.pi))
         place_object(self._client, obj, (x, y), yaw)
         self._obj_pos[j] = (x, y, obj.rest_z)

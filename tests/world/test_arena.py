@@ -51,3 +51,25 @@ def test_what_does_not_fit_is_named_with_the_arena_size():
     with pytest.raises(ValueError, match=r"object 0 \(cube, width 1 m\) does not fit an arena "
                                          r"of 1\.2 x 1\.2 m.*make world.arena.size larger"):
         initial_places(sc, np.random.default_rng(0), np.zeros((0, 3)))
+
+
+def test_free_place_keeps_to_its_region():
+    rng = np.random.default_rng(3)
+    region = ((-1.0, -2.0), (0.5, -1.0))
+    for _ in range(200):
+        x, y = free_place(rng, (6.0, 6.0), 0.1, np.zeros((0, 3)), np.zeros((0, 3)), region=region)
+        assert -1.0 <= x <= 0.5 and -2.0 <= y <= -1.0
+
+
+def test_region_outside_the_walls_is_a_clear_error():
+    with pytest.raises(ValueError, match="leaves no room"):
+        free_place(np.random.default_rng(0), (4.0, 4.0), 0.2, np.zeros((0, 3)), np.zeros((0, 3)),
+                   what="object 0", region=((1.9, 1.9), (2.0, 2.0)))
+
+
+def test_initial_places_use_the_object_region():
+    sc = from_dict({"robots": [{"id": "r1", "position": [0.0, 2.0]}],
+                           "world": {"objects": [{"count": 20, "region": [[-2.0, -3.0],
+                                                                           [2.0, -1.0]]}]}})
+    _, objects = initial_places(sc, np.random.default_rng(0), np.zeros((0, 3)))
+    assert all(-2.0 <= x <= 2.0 and -3.0 <= y <= -1.0 for x, y, _ in objects)
