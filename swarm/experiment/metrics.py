@@ -26,6 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
+STATUS_KEYS = ("experience", "regions")
+"""RobotStatus.extra keys the learning layers publish: experience size and number of regions
+(Figs. 7.2, 8.16, 8.17)."""
+
 
 @dataclass(frozen=True)
 class Episode:
@@ -120,7 +124,8 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
     and G(X). Missing indices (no robot got that far) are NaN."""
     k = max_index or max((e.index for e in eps), default=0)
     out: dict[str, list[float]] = {"index": list(range(1, k + 1)), "time": [], "reward_rate": [],
-                                   "homogeneity": [], "drops": []}
+                                   "homogeneity": [], "drops": [], "experience": [],
+                                   "regions": []}
     for b in bases:
         out[f"share_{b}"] = []
     for i in range(1, k + 1):
@@ -128,6 +133,8 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
         out["time"].append(_mean([e.duration for e in at]))
         out["reward_rate"].append(_mean([e.reward_rate for e in at]))
         out["drops"].append(_mean([e.drops for e in at]))
+        for key in STATUS_KEYS:  # NaN until the learning layers publish them
+            out[key].append(_mean([e.extra[key] for e in at if key in e.extra]))
         counts = [sum(1 for e in at if e.base == b) for b in bases]
         out["homogeneity"].append(homogeneity(counts))
         for b, c in zip(bases, counts):

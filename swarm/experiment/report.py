@@ -28,7 +28,7 @@ SCALARS = [
     ("drops", "grasps lost per run", "failures"),
 ]
 CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
-          "failures": "drops"}
+          "failures": "drops", "experience": "experience", "regions": "regions"}
 
 
 def _read_jsonl(path: Path) -> list[dict]:
@@ -191,15 +191,20 @@ def build(out: Path) -> dict:
 
     # ---- plots
     made = []
+    missing_data = []
     for m in rec["plots"]:
-        if m in CURVES:
+        if m in CURVES and not any(e.n for series in curves[m].values() for e in series):
+            missing_data.append(m)  # e.g. regions with the scripted controller
+        elif m in CURVES:
             made.append((m, plots.curve(plot_dir / f"{m}.png", m, curves[m])))
         elif m == "base_share":
             colours = {b.id: b.colour for c in conds.values() for b in c["scenario"].world.bases}
             made.append((m, plots.base_shares(plot_dir / "base_share.png", shares, colours)))
     summary["plots"] = {m: str(p.relative_to(out)) for m, p in made}
+    summary["plots_without_data"] = missing_data
     (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
-    (out / "report.md").write_text(_markdown(rec, conds, summary, sentences, made, out, k))
+    (out / "report.md").write_text(_markdown(rec, conds, summary, sentences, made, out, k,
+                                             missing_data))
     return summary
 
 
@@ -214,7 +219,8 @@ def _clean(o):
     return o
 
 
-def _markdown(rec, conds, summary, sentences, made, out: Path, k: int) -> str:
+def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
+              missing_data: list[str]) -> str:
     stop = (f"{rec['sim_seconds']:g} simulated seconds per run" if rec.get("sim_seconds")
             else f"{rec['episodes']} deliveries per robot (at most {rec['max_sim_seconds']:g} s)")
     lines = [f"# Experiment {rec['name']}", ""]
@@ -259,6 +265,9 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int) -> str:
         th = rec.get("thesis", {}).get(metric)
         if th:
             lines += [f"Thesis, {th.get('figure', '')}: {th.get('text', '')}", ""]
+    for metric in missing_data:
+        lines += [f"No plot of `{metric}`: no robot of these runs published it in its status "
+                  "(the scripted controller has no experience or regions).", ""]
     return "\n".join(lines)
 
 

@@ -73,3 +73,11 @@ def test_run_totals():
     assert t["deliveries"] == 4 and t["reward"] == 30020.0
     assert t["reward_per_s"] == pytest.approx(30020.0 / 100.0)
     assert t["share_black"] == 0.75 and t["share_yellow"] == 0.0
+
+
+def test_experience_and_regions_per_episode_come_from_the_status():
+    statuses = [{"id": "a", "t": 9.0, "extra": {"regions": 3.0, "experience": 40.0}},
+                {"id": "b", "t": 14.0, "extra": {"regions": 5.0, "experience": 60.0}}]
+    m = per_index(episodes(LOG, VALUES, ["a", "b"], statuses), BASES)
+    assert m["regions"][0] == 4.0 and m["experience"][0] == 50.0
+    assert math.isnan(per_index(episodes(LOG, VALUES, ["a", "b"]), BASES)["regions"][0])

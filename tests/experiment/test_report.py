@@ -62,6 +62,7 @@ def test_report_on_synthetic_runs(tmp_path):
     md = (out / "report.md").read_text()
     assert "nearest, seed 3: exit code 1, \"failure: boom\"" in md
     assert "Thesis, Figs. 8.14, 8.15" in md
+    assert s["plots_without_data"] == [] and "plots/failures.png" in md
     json.loads((out / "summary.json").read_text(), parse_constant=pytest.fail)  # no NaN
 
 
