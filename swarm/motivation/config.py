@@ -1,0 +1,137 @@
+"""Configuration of the motivation layer: the `[motivation]` table of a scenario, and `build`.
+
+One drive per robot, as in the thesis' experiments: `push` (Eq. 7.2, §7.1) or `collect_deliver`
+(§8.6). `MotivationConfig` validates itself on construction, so loading it from TOML (or making
+it in code) fails at start with a `ConfigError` naming the key, the value and what is allowed;
+`build` checks what needs the scenario's bases.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from swarm.errors import ConfigError
+from swarm.motivation.drives import CollectDeliverDrive, Drive, PushDrive
+from swarm.motivation.layer import MotivationLayer
+from swarm.motivation.reward import THRESHOLD_REWARD
+
+DRIVES = ("push", "collect_deliver")
+"""Names of the shipped drives."""
+
+_KEY = "motivation"
+
+# field -> (lower bound, whether the bound itself is allowed); None values skip the check
+_BOUNDS: dict[str, tuple[float, bool]] = {
+    "collect_reward": (0.0, True),
+    "threshold_reward": (0.0, False),
+    "threshold": (0.0, True),
+    "priority": (0.0, False),
+    "excitation": (0.0, True),
+    "initial": (0.0, True),
+}
+
+
+@dataclass(frozen=True)
+class MotivationConfig:
+    """The `[motivation]` table: which drive the robots have and its parameters (§4, §5.3)."""
+
+    drive: str = "collect_deliver"
+    """Drive: "push" (Eq. 7.2, push an object to `goal_base`, §7.1) or "collect_deliver" (reward
+    for collecting an object, then the base's value on delivery, §8.6)."""
+    goal_base: str | None = None
+    """push: id of the goal base g; None = the scenario's only base."""
+    collect_reward: float = 10.0
+    """collect_deliver: reward for collecting an object (§8.6.1: 10; §8.6.2: 0)."""
+    threshold_reward: float = THRESHOLD_REWARD
+    """theta_R of Eq. 5.11 per simulated second: a faster change of mu is a transition reward,
+    a slower one a reward rate (the thesis gives no value; see swarm.motivation.reward)."""
+    threshold: float = 0.0
+    """mu^theta: the drive is satisfied (in its well-being region) when mu <= threshold (§4.2)."""
+    priority: float = 1.0
+    """Scale of the drive's mu^p (Eq. 4.5, hierarchy of needs §4.2.2); > 0."""
+    excitation: float | None = None
+    """Rise of mu per simulated second (§4.2.1); None = the drive's own: push 0 (Eq. 7.2 has its
+    own +0.01 per step), collect_deliver 0.1."""
+    initial: float | None = None
+    """mu before the first perception; None = push 0, collect_deliver 1000 * (collect_reward +
+    best base value), the reserve its rewards are paid from."""
+    approach_gain: float = 0.01
+    """push: mu falls by this times the closing speed to the object in front (Eq. 7.2's 1/100;
+    negative for the literal sign reading, see swarm.motivation.drives)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.drive, str) or self.drive not in DRIVES:
+            allowed = " | ".join(repr(d) for d in DRIVES)
+            raise ConfigError(f"{_KEY}.drive: {self.drive!r} is not allowed; use one of {allowed}")
+        if self.goal_base is not None and (not isinstance(self.goal_base, str) or not self.goal_base):
+            raise ConfigError(f"{_KEY}.goal_base: {self.goal_base!r} is not allowed; "
+                              "give a base id from world.bases")
+        for f in dataclasses.fields(self):
+            if f.name in ("drive", "goal_base"):
+                continue
+            value = getattr(self, f.name)
+            if value is None and f.name in ("excitation", "initial"):
+                continue
+            key = f"{_KEY}.{f.name}"
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"{key}: expected a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ConfigError(f"{key}: expected a finite number, got {value!r}")
+            if f.name in _BOUNDS:
+                lo, closed = _BOUNDS[f.name]
+                if value < lo or (value == lo and not closed):
+                    allowed = f">= {lo:g}" if closed else f"> {lo:g}"
+                    raise ConfigError(f"{key}: {value!r} is out of range; allowed {allowed}")
+            object.__setattr__(self, f.name, float(value))
+
+
+def from_table(table: Mapping[str, object]) -> MotivationConfig:
+    """A config from a parsed `[motivation]` TOML table; unknown keys are errors."""
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{_KEY}: expected a table, got {table!r}")
+    fields = [f.name for f in dataclasses.fields(MotivationConfig)]
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise ConfigError(f"unknown key {_KEY}.{unknown[0]}; allowed keys here: "
+                          f"{', '.join(sorted(fields))}")
+    return MotivationConfig(**table)  # type: ignore[arg-type]
+
+
+def _goal_base(cfg: MotivationConfig, bases: list[str]) -> str:
+    allowed = " | ".join(repr(b) for b in bases)
+    if cfg.goal_base is None:
+        if len(bases) == 1:
+            return bases[0]
+        if not bases:
+            raise ConfigError(f"{_KEY}.goal_base: the push drive needs a goal base and the "
+                              "scenario has no world.bases")
+        raise ConfigError(f"{_KEY}.goal_base: missing; the push drive needs one of {allowed}")
+    if cfg.goal_base not in bases:
+        raise ConfigError(f"{_KEY}.goal_base: {cfg.goal_base!r} is not allowed; use one of "
+                          f"{allowed or '(no bases in world.bases)'}")
+    return cfg.goal_base
+
+
+def build_drive(cfg: MotivationConfig, base_values: Mapping[str, float]) -> Drive:
+    """The drive `cfg` describes, for a scenario whose bases are worth `base_values`."""
+    values: dict[str, float] = {}
+    for base, v in base_values.items():
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ConfigError(f"world.bases.{base}.value: expected a finite number, got {v!r}")
+        values[str(base)] = float(v)
+    common = {"threshold": cfg.threshold, "priority": cfg.priority}
+    if cfg.excitation is not None:
+        common["excitation"] = cfg.excitation
+    if cfg.drive == "push":
+        return PushDrive(goal_base=_goal_base(cfg, list(values)), approach_gain=cfg.approach_gain,
+                         initial=0.0 if cfg.initial is None else cfg.initial, **common)
+    return CollectDeliverDrive(base_values=values, collect_reward=cfg.collect_reward,
+                               initial=cfg.initial, **common)
+
+
+def build(cfg: MotivationConfig, base_values: Mapping[str, float]) -> MotivationLayer:
+    """The motivation layer for `cfg`; `base_values` is {base id: BaseConfig.value}."""
+    return MotivationLayer([build_drive(cfg, base_values)], threshold_reward=cfg.threshold_reward)

@@ -1,0 +1,127 @@
+"""Parameters of the strategy layer (§5, defaults from §7.2) in one frozen dataclass.
+
+Every field carries `lo`/`hi`/`choices` in its metadata, the convention of `swarm.config`, so the
+scenario loader can validate a `[robots.strategy]` table generically; `__post_init__` checks the
+same bounds, so a `StrategyConfig` built in code is never invalid either. Where §7.2 gives a value
+it is the default; everything else is our choice and says so.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from swarm.errors import ConfigError, SwarmError
+
+HEURISTIC_NAMES = ("failure", "transition", "reward", "simplification")
+
+
+class StrategyError(SwarmError):
+    """A strategy was used against its contract (e.g. an action outside the action set) or a
+    checkpoint cannot be restored (wrong format or version)."""
+
+
+def _p(default: Any, *, lo: float | None = None, hi: float | None = None,
+       choices: tuple | None = None, integer: bool = False, optional: bool = False) -> Any:
+    meta = {"lo": lo, "hi": hi, "choices": choices, "integer": integer, "optional": optional}
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class StrategyConfig:
+    """The strategy layer of one motivation (§5); defaults from §7.2 where the thesis has one."""
+
+    beta: float = _p(0.1, lo=1e-9, hi=100.0)
+    """Continuous discount beta of the SMDP, reward after t seconds weighs e^{-beta t} (§5.1.2, §7.2)."""
+    horizon: int | None = _p(None, lo=2, integer=True, optional=True)
+    """Experience horizon theta_M in interactions, None = unbounded (§5.5.5, §7.2; §8.6.1: 2,000)."""
+    observation_scale: tuple[float, ...] | None = _p(None, lo=1e-12, optional=True)
+    """Per-dimension unit of I_s: dimension i is divided by scale[i] before distances (None = all 1)."""
+    initial_q: float = _p(0.0)
+    """Q of an (s, a) never tried and V of a region with no experience; 0 = "nothing expected" (ours)."""
+    max_backups: int = _p(20, lo=1, integer=True)
+    """Bellman backups of prioritized sweeping per strategy step (ours; Moore & Atkeson use a few)."""
+    sweep_tolerance: float = _p(1e-6, lo=0.0)
+    """A region enters the sweeping queue only if its priority (Bellman error) exceeds this (ours)."""
+    epsilon: float = _p(0.1, lo=0.0, hi=0.5)
+    """epsilon of P_f (Fig. 5.4): random-action probability when the greedy action never fails (ours)."""
+    epsilon_visits: float | None = _p(500.0, lo=1e-9, optional=True)
+    """GLIE decay: epsilon(s) = epsilon * c / (c + n(s)) after n(s) transitions from s; None = constant."""
+    heuristics: tuple[str, ...] = _p(("failure", "transition"), choices=HEURISTIC_NAMES)
+    """Abstraction heuristics in the order they are tried after each interaction (§5.5)."""
+    theta_tv: float = _p(0.2, lo=0.0)
+    """Transition heuristic: split when QVar > theta_TV, Eq. 5.26 (§7.2: 0.2)."""
+    theta_f: float = _p(0.01, lo=1e-9, hi=0.5)
+    """Failure heuristic: split when theta_f < f < 1 - theta_f, Eq. 5.27 (§7.2: 0.01)."""
+    reward_window: int = _p(20, lo=2, integer=True)
+    """Reward heuristic: window n of the last reward rates of a region, Eq. 5.28 (§7.2: 20)."""
+    theta_rv: float = _p(0.01, lo=0.0)
+    """Reward heuristic: minimum reward-rate variance theta_RV, Eq. 5.28 (§7.2: 0.01)."""
+    theta_l: int = _p(6, lo=1, integer=True)
+    """Reward heuristic: minimum length theta_l of both sub-sequences, Eq. 5.28 (§7.2: 6)."""
+    deterministic_p: float = _p(0.8, lo=0.5, hi=1.0)
+    """Simplification heuristic: a is deterministic in s if P(s'|s, a) >= this, Eq. 5.29 (§7.2: 0.8)."""
+    min_split_visits: int = _p(10, lo=1, integer=True)
+    """A heuristic splits a region only after this many transitions of its greedy action (ours)."""
+    max_regions: int = _p(1000, lo=1, integer=True)
+    """No split once this many regions exist (ours: a bound on memory and sweeping cost)."""
+    split_clusters: int = _p(2, lo=2, hi=16, integer=True)
+    """Transition heuristic: clusters of greedy traces by Q(s, a, s'), hence new regions, per split (ours)."""
+    kmeans_n_init: int = _p(3, lo=1, integer=True)
+    """Transition heuristic: KMeans restarts (n_init), seeded from the generator passed in (ours)."""
+    tree_buffer: int = _p(64, lo=1, integer=True)
+    """Abstraction: recent insertions searched by brute force beside the kd-tree, at least (ours)."""
+    tree_dead_fraction: float = _p(0.25, lo=0.0, hi=1.0)
+    """Abstraction: rebuild the kd-tree once this fraction of its points has been deleted (ours)."""
+    theta_o: float = _p(0.1, lo=0.0)
+    """Sample frequency: trigger when the scaled observation moved farther than this (§5.6, empirical)."""
+    theta_r: float = _p(0.01, lo=0.0)
+    """Sample frequency: trigger when |mu_t2 - mu_t1| exceeds this (§5.6, empirical)."""
+    theta_t: float = _p(2.0, lo=0.0)
+    """Sample frequency: trigger when this many seconds passed since the last trigger (§5.6, empirical)."""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            _check_field(f, getattr(self, f.name))
+        if self.heuristics and len(set(self.heuristics)) != len(self.heuristics):
+            raise ConfigError(f"strategy.heuristics: {list(self.heuristics)!r} names one twice")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data (lists, numbers, strings, None) for a checkpoint or a TOML table."""
+        out = dataclasses.asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> StrategyConfig:
+        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ConfigError(f"strategy.{unknown[0]}: unknown key; allowed: {', '.join(sorted(names))}")
+        kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**kwargs)
+
+
+def _check_field(f: dataclasses.Field, value: Any) -> None:
+    lo, hi, choices = f.metadata.get("lo"), f.metadata.get("hi"), f.metadata.get("choices")
+    key = f"strategy.{f.name}"
+    if value is None:
+        if not f.metadata.get("optional"):
+            raise ConfigError(f"{key}: None is not allowed; give a value")
+        return
+    items = value if isinstance(value, tuple) else (value,)
+    for v in items:
+        if choices is not None:
+            if v not in choices:
+                raise ConfigError(f"{key}: {v!r} is not allowed; use one of {', '.join(choices)}")
+            continue
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ConfigError(f"{key}: expected a number, got {v!r}")
+        if f.metadata.get("integer") and not isinstance(v, int):
+            raise ConfigError(f"{key}: expected an integer, got {v!r}")
+        if not math.isfinite(v):
+            raise ConfigError(f"{key}: expected a finite number, got {v!r}")
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise ConfigError(f"{key}: {v!r} is out of range; allowed [{lo}, {hi}]")

@@ -1,0 +1,172 @@
+"""Values and greedy policy (Eq. 5.15, 5.16) kept current by prioritized sweeping [128].
+
+Moore & Atkeson's prioritized sweeping: a region whose model changed is queued with its Bellman
+error |max_a Q(s, a) - V(s)| as priority; each step pops at most `max_backups` regions, backs
+each up with Eq. 5.15, and queues every predecessor (p, a) of a backed-up region s with priority
+P(s|p, a) gamma(p, a, s) |Delta V(s)|. Regions whose priority does not exceed `tolerance` are not
+queued. The queue is a binary heap with lazy deletion (a region's entry is valid while its
+priority equals the recorded one), ties broken by insertion order, so sweeping is deterministic.
+
+Unknown (s, a) pairs — actions never tried in s — have Q = `initial_q` and take part in the max of
+Eq. 5.15/5.16; a region with no experience has V = initial_q. The default 0 is *neutral* ("no
+reward expected"): it is optimistic when the motivation layer mostly hands out costs (negative
+rho), which then makes the greedy policy try every action once, and pessimistic when it hands out
+gains, where exploration (P_f, Fig. 5.4) has to find them. Ties in Eq. 5.16 go to the lowest
+action index; `Strategy.act` draws among tied actions with its generator instead, so that
+before any reward has been seen the policy is a random walk rather than a fixed cycle.
+
+`value_iteration` solves the same Bellman equation by full sweeps (Eq. 5.9 with the SMDP model);
+it is the reference that prioritized sweeping must converge to.
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Iterable
+
+import numpy as np
+
+from swarm.strategy.smdp import SmdpModel
+
+
+class PrioritizedSweeping:
+    """V(s) and pi(s) of Eq. 5.15/5.16 over an `SmdpModel`, updated by prioritized sweeping."""
+
+    def __init__(self, model: SmdpModel, n_actions: int, initial_q: float = 0.0,
+                 tolerance: float = 1e-6) -> None:
+        self.model = model
+        self.n_actions = int(n_actions)
+        self.initial_q = float(initial_q)
+        self.tolerance = float(tolerance)
+        self.values: dict[int, float] = {}
+        self._heap: list[tuple[float, int, int]] = []
+        self._prio: dict[int, float] = {}
+        self._tick = 0
+        self.backups = 0
+
+    # -- regions ------------------------------------------------------------------------------
+    def add_region(self, s: int, value: float | None = None) -> None:
+        """Give a new region a value (default initial_q) and queue it."""
+        self.values[s] = self.initial_q if value is None else float(value)
+        self.touch([s])
+
+    def remove_region(self, s: int) -> None:
+        """Forget a region that no longer exists."""
+        self.values.pop(s, None)
+        self._prio.pop(s, None)
+
+    def value(self, s: int) -> float:
+        """V(s), Eq. 5.15 (initial_q for a region never seen)."""
+        return self.values.get(s, self.initial_q)
+
+    # -- Q and policy -------------------------------------------------------------------------
+    def q_values(self, s: int) -> np.ndarray:
+        """Q(s, a) for every action: the bracket of Eq. 5.15; initial_q where a was never tried."""
+        q = np.full(self.n_actions, self.initial_q)
+        for a in self.model.actions(s):
+            if a < self.n_actions:
+                q[a] = self.model.q_value(s, a, self.values, self.initial_q)
+        return q
+
+    def greedy(self, s: int) -> int:
+        """pi(s) = argmax_a Q(s, a), Eq. 5.16 (lowest index on ties)."""
+        return int(self.greedy_set(s)[0])
+
+    def greedy_set(self, s: int) -> np.ndarray:
+        """All actions whose Q(s, a) ties with the maximum (within 1e-9 relative), ascending."""
+        q = self.q_values(s)
+        best = q.max()
+        return np.flatnonzero(q >= best - 1e-9 * max(1.0, abs(best)))
+
+    def bellman_error(self, s: int) -> float:
+        """|max_a Q(s, a) - V(s)|."""
+        return abs(float(self.q_values(s).max()) - self.value(s))
+
+    # -- sweeping -----------------------------------------------------------------------------
+    def touch(self, regions: Iterable[int]) -> None:
+        """The model of these regions changed: queue them by their Bellman error."""
+        for s in regions:
+            if s in self.values:
+                self._push(s, self.bellman_error(s))
+
+    def touch_all(self) -> None:
+        """Queue every region (after the action set grew, or a restore)."""
+        self.touch(sorted(self.values))
+
+    def _push(self, s: int, priority: float) -> None:
+        if priority <= self.tolerance or priority <= self._prio.get(s, -1.0):
+            return
+        self._prio[s] = priority
+        self._tick += 1
+        heapq.heappush(self._heap, (-priority, self._tick, s))
+
+    def backup(self, s: int) -> float:
+        """V(s) <- max_a Q(s, a) (Eq. 5.15); queue predecessors; returns |Delta V(s)|."""
+        new = float(self.q_values(s).max())
+        delta = abs(new - self.value(s))
+        self.values[s] = new
+        self.backups += 1
+        if delta > self.tolerance:
+            for p, a in self.model.predecessors(s):
+                if p in self.values:
+                    self._push(p, self.model.backup_weight(p, a, s) * delta)
+        return delta
+
+    def sweep(self, max_backups: int) -> int:
+        """Back up at most `max_backups` regions, highest priority first; returns how many."""
+        done = 0
+        while self._heap and done < max_backups:
+            neg, _, s = heapq.heappop(self._heap)
+            if self._prio.get(s) != -neg:
+                continue  # stale entry
+            del self._prio[s]
+            self.backup(s)
+            done += 1
+        if not self._prio:
+            self._heap.clear()
+        return done
+
+    @property
+    def pending(self) -> int:
+        """Regions waiting in the queue."""
+        return len(self._prio)
+
+    def queue(self) -> list[tuple[int, float]]:
+        """(region, priority) of the queued regions, highest priority first (for checkpoints)."""
+        return sorted(self._prio.items(), key=lambda kv: (-kv[1], kv[0]))
+
+    def restore(self, values: dict[int, float], queue: Iterable[tuple[int, float]]) -> None:
+        """Set values and queue from a checkpoint."""
+        self.values = {int(s): float(v) for s, v in values.items()}
+        self._heap, self._prio = [], {}
+        for s, p in queue:
+            self._push(int(s), float(p))
+
+
+def value_iteration(model: SmdpModel, regions: Iterable[int], n_actions: int,
+                    initial_q: float = 0.0, tol: float = 1e-12,
+                    max_iter: int = 100_000) -> dict[int, float]:
+    """V of Eq. 5.15 by synchronous full sweeps until the largest change is below `tol`."""
+    regions = sorted(regions)
+    index = {s: i for i, s in enumerate(regions)}
+    m = len(regions)
+    rew = np.full((m, n_actions), initial_q)
+    known = np.zeros((m, n_actions), dtype=bool)
+    weight = np.zeros((m, n_actions, m))
+    for s in regions:
+        for a in model.actions(s):
+            if a >= n_actions:
+                continue
+            known[index[s], a] = True
+            rew[index[s], a] = model.reward_hat(s, a)
+            for s2 in model.successors(s, a):
+                weight[index[s], a, index[s2]] = model.backup_weight(s, a, s2)
+    v = np.full(m, initial_q)
+    for _ in range(max_iter):
+        q = np.where(known, rew + weight @ v, initial_q)
+        new = q.max(axis=1)
+        if np.max(np.abs(new - v), initial=0.0) < tol:
+            v = new
+            break
+        v = new
+    return {s: float(v[index[s]]) for s in regions}
