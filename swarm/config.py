@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from swarm.errors import ConfigError
+from swarm.motivation.config import MotivationConfig, build_drive
 
 
 def _p(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: float | None = None,
@@ -211,6 +212,8 @@ class Scenario:
     scenario: ScenarioMeta = _p(factory=ScenarioMeta)
     world: WorldConfig = _p(factory=WorldConfig)
     robots: tuple[RobotConfig, ...] = _p(())
+    motivation: MotivationConfig = _p(factory=MotivationConfig)
+    """The drives every robot has (§4; the thesis' robots share one overall goal)."""
     bus: BusConfig = _p(factory=BusConfig)
 
     def robot(self, robot_id: str) -> RobotConfig:
@@ -331,6 +334,7 @@ def _check(sc: Scenario) -> None:
         raise ConfigError("world.bases.id: base ids must be unique")
     if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", sc.bus.fleet):
         raise ConfigError(f"bus.fleet: {sc.bus.fleet!r} is not allowed; use letters, digits, _ and -")
+    build_drive(sc.motivation, {b.id: b.value for b in sc.world.bases})  # e.g. goal_base
     allowed = ("nearest", "best", *base_ids)
     for r in sc.robots:
         if r.target_base not in allowed:

@@ -24,7 +24,7 @@ def fleet_table(sup: Supervisor) -> Table:
     for v in sup.views.values():
         alive = "[red]failed[/]" if v.failed else ("[green]yes[/]" if v.alive else "[yellow]no[/]")
         state = f"{v.controller or '-'} / {v.state}"
-        t.add_row(v.id, alive, str(v.deliveries), state, f"{v.led:.2f}", f"{v.ticks_per_s:.0f}",
+        t.add_row(v.id, alive, str(v.deliveries), state, f"{v.led:.4g}", f"{v.ticks_per_s:.0f}",
                   str(v.late), str(v.restarts))
     per_base = "  ".join(f"{b}: {n}" for b, n in sorted(sup.per_base.items())) or "none yet"
     t.caption = f"deliveries per base: {per_base}"
@@ -44,5 +44,5 @@ def status_table(alive: list[tuple[str, str]], statuses: dict) -> Table:
             t.add_row(role, ident, "-", "-", "-", "-", "-", "-")
         else:
             t.add_row(role, ident, f"{st.t:.1f}", f"{st.controller} / {st.state}",
-                      str(st.deliveries), f"{st.led:.2f}", str(st.dropped), str(st.restarts))
+                      str(st.deliveries), f"{st.led:.4g}", str(st.dropped), str(st.restarts))
     return t

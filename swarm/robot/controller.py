@@ -1,7 +1,10 @@
 """What the robot loop needs of a controller: Perception in, Command out, nothing of Zenoh.
 
-The motivation, strategy and skill layers plug in here later (`controller = "learning"`) as
-another class with the same three methods; the loop in `swarm.robot.process` stays untouched.
+The robot loop runs the motivation layer (§4) on every perception and hands its state to the
+controller with the perception; the strategy and skill layers plug in here
+(`controller = "learning"`) as another class with the same methods, and the loop in
+`swarm.robot.process` stays untouched. The LED shows the motivation's well-being whatever the
+controller (§4.3, §8.5).
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import numpy as np
 
 from swarm.config import RobotConfig, Scenario
 from swarm.errors import ConfigError
+from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception
 
 
@@ -20,8 +24,8 @@ class Controller(Protocol):
 
     name: str
 
-    def step(self, perception: Perception) -> Command:
-        """The command for this perception's tick."""
+    def step(self, perception: Perception, motivation: MotivationState) -> Command:
+        """The command for this perception's tick, given the motivation layer's new state."""
         ...
 
     def state(self) -> str:

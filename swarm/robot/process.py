@@ -10,9 +10,11 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+from dataclasses import replace
 
 from swarm.bus.node import Node
 from swarm.config import Scenario
+from swarm.motivation import build as build_motivation
 from swarm.protocol import Perception, RobotStatus
 from swarm.robot.controller import make_controller
 from swarm.seeding import robot_rng
@@ -31,6 +33,9 @@ class RobotProcess:
         index = scenario.robot_ids.index(robot_id)
         self.controller = make_controller(
             scenario, self.cfg, robot_rng(seed, len(scenario.robots), index))
+        self.motivation = build_motivation(
+            scenario.motivation, {b.id: b.value for b in scenario.world.bases})
+        self.reward = 0.0
         self.lockstep = scenario.world.clock == "lockstep"
         keys = node.keys
         self._perceptions = node.subscribe_queue(keys.perception(robot_id), Perception)
@@ -41,6 +46,7 @@ class RobotProcess:
         self.ticks = 0
         self._next_status = 0.0
         self._last_led = 0.0
+        self._last_t: float | None = None
 
     def _next(self, timeout: float) -> Perception | None:
         try:
@@ -57,7 +63,11 @@ class RobotProcess:
 
     def handle(self, p: Perception) -> None:
         """Run the controller on one perception and publish its command (and status)."""
-        cmd = self.controller.step(p)
+        m = self.motivation.perceive(p, self.id)
+        dt = 0.0 if self._last_t is None else p.t - self._last_t
+        self._last_t = p.t
+        self.reward += sum(m.r) + sum(m.rho) * dt  # Eq. 5.11: transition rewards + rates
+        cmd = replace(self.controller.step(p, m), led=m.wellbeing)
         self._cmd.put(cmd)
         self.ticks += 1
         self._last_led = cmd.led
@@ -68,7 +78,8 @@ class RobotProcess:
                 id=self.id, tick=p.tick, t=p.t, controller=self.controller.name,
                 state=self.controller.state(), deliveries=self.deliveries, led=cmd.led,
                 dropped=self.node.drops.total, restarts=self.restarts,
-                extra=self.controller.status_extra()))
+                extra={"wellbeing": m.wellbeing, "mu": m.mu[m.active], "reward": self.reward,
+                       **self.controller.status_extra()}))
 
     def run(self, stop: threading.Event) -> None:
         """Serve perceptions until `stop` is set."""

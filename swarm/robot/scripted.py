@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from swarm.config import RobotConfig, Scenario
+from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception, SeenBase, SeenObject
 
 STUCK_TICKS = 25
@@ -100,7 +101,8 @@ class ScriptedController:
     def _to(self, state: str, timer: int = 0) -> None:
         self._state, self._timer = state, timer
 
-    def step(self, p: Perception) -> Command:
+    def step(self, p: Perception, motivation: MotivationState | None = None) -> Command:
+        """Scripted skills do not consult the motivation; the robot loop shows it on the LED."""
         me = p.self_state
         delivered = any(e.kind == "delivered" for e in p.events)
         moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
