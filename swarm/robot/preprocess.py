@@ -1,0 +1,52 @@
+"""The robot's preprocessing of raw perception into the strategy's observation I_s.
+
+- push (§7.2, Eq. 7.3): I_s = (d_g, alpha_g, d_q, alpha_q): distance and angle to the goal base g
+  and to the nearest object q.
+- collect_deliver (§8.6): "Distance of robot to the closest object, distance of the closest
+  object to the closest goal, and ID of the closest goal" — the goal's id enters as its index in
+  the scenario's base list. While the robot holds an object, that object is the closest one
+  (distance 0 to the robot), so the second feature is its distance to the nearest goal.
+
+What is not seen is represented by the sensor range (distances) and pi (angles), so that the
+nearest-neighbour abstraction (§5.4) sees "far away" rather than a hole. Pure functions.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from swarm.protocol import Perception
+
+
+def _nearest(items, default_range: float):
+    best, best_d = None, default_range
+    for it in items:
+        d = math.hypot(it.x, it.y)
+        if d < best_d:
+            best, best_d = it, d
+    return best, best_d
+
+
+def push_observation(p: Perception, goal_base: str, sensor_range: float) -> np.ndarray:
+    """I_s of Eq. 7.3: (d_g, alpha_g, d_q, alpha_q)."""
+    g = next((b for b in p.bases if b.id == goal_base), None)
+    q, d_q = _nearest(p.objects, sensor_range)
+    d_g = math.hypot(g.x, g.y) if g else sensor_range
+    a_g = math.atan2(g.y, g.x) if g else math.pi
+    a_q = math.atan2(q.y, q.x) if q else math.pi
+    return np.array([d_g, a_g, d_q, a_q])
+
+
+def collect_observation(p: Perception, base_ids: list[str], sensor_range: float) -> np.ndarray:
+    """I_s of §8.6: (robot to closest object, that object to its closest goal, goal index)."""
+    q, d_q = _nearest(p.objects, sensor_range)
+    if p.self_state.holding >= 0:
+        held = next((o for o in p.objects if o.id == p.self_state.holding), q)
+        q, d_q = held, 0.0
+    if q is None or not p.bases:
+        return np.array([d_q, sensor_range, -1.0])
+    dists = [(math.hypot(b.x - q.x, b.y - q.y), b.id) for b in p.bases]
+    d_goal, goal = min(dists)
+    return np.array([d_q, d_goal, float(base_ids.index(goal)) if goal in base_ids else -1.0])
