@@ -21,6 +21,7 @@ from typing import Any
 
 from swarm.errors import ConfigError
 from swarm.motivation.config import MotivationConfig, build_drive
+from swarm.strategy.config import StrategyConfig
 
 
 def _p(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: float | None = None,
@@ -161,14 +162,17 @@ class RobotConfig:
     """Start heading in degrees; random when absent."""
     count: int = _p(1, lo=1, hi=1000)
     """Number of robots in this group."""
-    controller: str = _p("scripted", choices=("scripted",))
-    """What turns perceptions into commands."""
+    controller: str = _p("scripted", choices=("scripted", "learning"))
+    """What turns perceptions into commands: hand-written skills, or the motivation and
+    strategy layers learning over the manual skills (§7.4)."""
     target_base: str = _p("nearest")
     """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
     morphology: MorphologyConfig = _p(factory=MorphologyConfig)
     """Body parameters."""
     sensor: SensorConfig = _p(factory=SensorConfig)
     """Perception parameters."""
+    strategy: StrategyConfig = _p(factory=StrategyConfig)
+    """Parameters of the strategy layer (§5; defaults from §7.2), for controller = "learning"."""
     restart: str = _p("always", choices=("always", "never"))
     """Whether the supervisor restarts this robot's process when it dies."""
     restart_limit: int = _p(5, lo=0, hi=1000)

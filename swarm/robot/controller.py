@@ -44,5 +44,9 @@ def make_controller(scenario: Scenario, robot: RobotConfig,
         from swarm.robot.scripted import ScriptedController
 
         return ScriptedController(scenario, robot, rng)
+    if robot.controller == "learning":
+        from swarm.robot.learning import LearningController
+
+        return LearningController(scenario, robot, rng)
     raise ConfigError(f"robots.{robot.id}.controller: {robot.controller!r} is not allowed; "
-                      "use 'scripted'")
+                      "use 'scripted' or 'learning'")

@@ -1,0 +1,95 @@
+"""`controller = "learning"`: the motivation and strategy layers over the manual skills (§7.4).
+
+The thesis' "manual" condition: the motivation layer (§4) rewards, the strategy layer (§5)
+learns which skill to run in which region, and the skills are hand-made (`swarm.robot.skills`,
+§8.6.1: approach the nearest object, approach each base). One strategy per drive (§5: "one
+strategy for each motivation"); the active drive (largest mu^p, Eq. 4.5) chooses.
+
+An SMDP action lasts until its skill ends (success or failure) or its time limit; then one
+interaction (o, a, d, (r, rho), f) is recorded (Eq. 5.1): d the simulated time it took, r the
+sum of the transition rewards and rho the mean reward rate over it (both split per Eq. 5.11 by
+the motivation layer on every tick), f = the skill failed. The next action is chosen at once
+from the new observation. Choice where the thesis is silent: a skill is not interrupted by
+the sample-frequency triggers of §5.6, because the manual skills are short and their end is
+the natural sample point.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swarm.config import RobotConfig, Scenario
+from swarm.motivation import MotivationState
+from swarm.protocol import Command, Perception
+from swarm.robot.preprocess import collect_observation, push_observation
+from swarm.robot.skills import RUNNING, manual_skills
+from swarm.strategy import Strategy
+
+
+class LearningController:
+    """Motivation → strategy → manual skills."""
+
+    name = "learning"
+
+    def __init__(self, scenario: Scenario, robot: RobotConfig, rng: np.random.Generator):
+        self.rng = rng
+        self.robot = robot
+        self.base_ids = [b.id for b in scenario.world.bases]
+        self.sensor_range = robot.sensor.range
+        mot = scenario.motivation
+        self.drive = mot.drive
+        self.goal_base = mot.goal_base or (self.base_ids[0] if self.base_ids else "")
+        self.skills = manual_skills(robot, self.base_ids)
+        obs_dim = 4 if self.drive == "push" else 3
+        # one drive per robot in the shipped scenarios: one strategy
+        self.strategies = [Strategy(obs_dim, len(self.skills), robot.strategy)]
+        self._action: int | None = None
+        self._r = 0.0
+        self._rho_integral = 0.0
+        self._t0 = 0.0
+        self._last_t: float | None = None
+        self._state = "start"
+
+    def observation(self, p: Perception) -> np.ndarray:
+        """I_s of the robot's drive (Eq. 7.3 or §8.6)."""
+        if self.drive == "push":
+            return push_observation(p, self.goal_base, self.sensor_range)
+        return collect_observation(p, self.base_ids, self.sensor_range)
+
+    def state(self) -> str:
+        return self._state
+
+    def status_extra(self) -> dict[str, float]:
+        st = self.strategies[0].status()
+        return {**st, "action": float(-1 if self._action is None else self._action)}
+
+    def step(self, p: Perception, motivation: MotivationState) -> Command:
+        strategy = self.strategies[motivation.active if motivation.active < len(self.strategies)
+                                   else 0]
+        dt = 0.0 if self._last_t is None else p.t - self._last_t
+        self._last_t = p.t
+        a = motivation.active
+        if self._action is None:
+            strategy.observe(self.observation(p))
+            self._start(strategy.act(self.observation(p), self.rng), p)
+        else:
+            self._r += motivation.r[a]
+            self._rho_integral += motivation.rho[a] * dt
+        result = self.skills[self._action].step(p)
+        if result.status != RUNNING:
+            o = self.observation(p)
+            d = p.t - self._t0
+            rho = self._rho_integral / d if d > 0 else 0.0
+            strategy.observe(o, (self._r, rho), d, result.status == "failure",
+                             action=self._action, rng=self.rng)
+            self._start(strategy.act(o, self.rng), p)
+            result = self.skills[self._action].step(p)
+        return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=False)
+
+    def _start(self, action: int, p: Perception) -> None:
+        self._action = int(action)
+        self._r = 0.0
+        self._rho_integral = 0.0
+        self._t0 = p.t
+        self.skills[self._action].start(p)
+        self._state = self.skills[self._action].name

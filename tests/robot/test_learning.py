@@ -1,0 +1,50 @@
+from __future__ import annotations
+
+import numpy as np
+
+from swarm import config
+from swarm.motivation import build
+from swarm.protocol import Perception, SeenBase, SeenObject, SelfState, WorldEvent
+from swarm.robot.learning import LearningController
+
+SC = config.from_dict({
+    "world": {"bases": [{"id": "red", "position": [1.0, 1.0], "value": 20.0},
+                        {"id": "black", "position": [-1.0, 1.0], "value": 10000.0}]},
+    "robots": [{"id": "r1", "controller": "learning"}],
+    "motivation": {"drive": "collect_deliver"}})
+
+
+def perc(k, gripper="open", events=(), holding=-1):
+    return Perception(k, k * 0.1, SelfState(0.0, 0.0, gripper, False, False, holding),
+                      objects=(SeenObject(0, "cylinder", 0.12, 0.18, 1.0, 0.6, 1.5, 0.2, 0.09, 0),),
+                      bases=(SeenBase("red", 2.0, 0.5, 0.5), SeenBase("black", 0.0, 3.0, 0.5)),
+                      events=tuple(events))
+
+
+def run(seed: int, ticks: int):
+    c = LearningController(SC, SC.robots[0], np.random.default_rng(seed))
+    m = build(SC.motivation, {"red": 20.0, "black": 10000.0})
+    cmds = []
+    for k in range(ticks):
+        # every 10th tick the skill in progress ends: a pick-up, then a delivery
+        holding = (k // 10) % 2 == 1
+        events = ()
+        if k % 20 == 19:
+            events = (WorldEvent("delivered", k, k * 0.1, "r1", 0, "red"),)
+        p = perc(k, "holding" if holding else "open", events, 0 if holding else -1)
+        cmds.append(c.step(p, m.perceive(p, "r1")))
+    return c, cmds
+
+
+def test_learning_controller_records_interactions_and_commands():
+    c, cmds = run(0, 120)
+    st = c.status_extra()
+    assert st["experience"] >= 5 and st["regions"] >= 1
+    assert all(-1 <= x <= 1 for cmd in cmds for x in cmd.motor)
+    assert c.state().startswith("approach_")
+
+
+def test_learning_controller_is_deterministic_per_seed():
+    a = [cmd for cmd in run(3, 120)[1]]
+    b = [cmd for cmd in run(3, 120)[1]]
+    assert a == b
