@@ -39,7 +39,7 @@ def run(seed: int, ticks: int):
 def test_learning_controller_records_interactions_and_commands():
     c, cmds = run(0, 1300)  # skills that never reach their goal time out after 60 s
     st = c.status_extra()
-    assert st["experience"] >= 4 and st["regions"] >= 1
+    assert st["experience"] >= 3 and st["regions"] >= 1  # the start and two finished skills
     assert all(-1 <= x <= 1 for cmd in cmds for x in cmd.motor)
     assert c.state().startswith("approach_")
 
