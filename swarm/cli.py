@@ -272,6 +272,9 @@ def robot(
     seed: SeedOpt = None,
     restarts: Annotated[int, typer.Option(help="How often this robot was restarted.")] = 0,
     realtime: Annotated[bool, typer.Option(help="The world runs in realtime mode.")] = False,
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Run directory: the robot checkpoints its knowledge there and continues from it.")]
+    = None,
     zenoh_config: ZenohCfgOpt = None,
     connect_timeout: ConnectTimeoutOpt = 5.0,
 ) -> None:
@@ -288,7 +291,7 @@ def robot(
     sc.robot(id)  # unknown id: one clear line before touching the bus
     with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:
-        RobotProcess(sc, id, node, sc.scenario.seed, restarts).run(stop)
+        RobotProcess(sc, id, node, sc.scenario.seed, restarts, run_dir).run(stop)
 
 
 @app.command()

@@ -179,6 +179,8 @@ class RobotConfig:
     """Most restarts per robot in one run."""
     status_period: float = _p(1.0, lo=0.05, hi=60.0)
     """Simulated seconds between two status messages."""
+    checkpoint_period: float = _p(10.0, lo=0.1, hi=3600.0)
+    """Simulated seconds between two checkpoints of the robot's knowledge (and at shutdown)."""
 
 
 @dataclass(frozen=True)

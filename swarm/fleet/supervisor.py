@@ -206,7 +206,8 @@ class Supervisor:
         if self.episodes is not None:
             world_args += ["--episodes", str(self.episodes)]
         world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
-        robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common),
+        robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,
+                                         "--run-dir", str(rd)),
                            rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
         children = [world, *robots.values()]
         signalled: int | None = None

@@ -86,6 +86,16 @@ class LearningController:
             result = self.skills[self._action].step(p)
         return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=False)
 
+    def knowledge(self) -> dict:
+        """Everything learned, as plain data (for the robot's checkpoint)."""
+        return {"strategies": [s.to_dict() for s in self.strategies]}
+
+    def restore(self, data: dict) -> None:
+        """Continue from `knowledge()`; the skill in progress is not restored (a new one starts)."""
+        self.strategies = [Strategy.from_dict(d) for d in data["strategies"]]
+        self._action = None
+        self._last_t = None
+
     def _start(self, action: int, p: Perception) -> None:
         self._action = int(action)
         self._r = 0.0

@@ -11,11 +11,14 @@ import logging
 import queue
 import threading
 from dataclasses import replace
+from pathlib import Path
 
 from swarm.bus.node import Node
 from swarm.config import Scenario
+from swarm.motivation import MotivationState
 from swarm.motivation import build as build_motivation
 from swarm.protocol import Perception, RobotStatus
+from swarm.robot import checkpoint
 from swarm.robot.controller import make_controller
 from swarm.seeding import robot_rng
 
@@ -26,7 +29,7 @@ class RobotProcess:
     """One robot on the bus."""
 
     def __init__(self, scenario: Scenario, robot_id: str, node: Node, seed: int,
-                 restarts: int = 0):
+                 restarts: int = 0, run_dir: Path | None = None):
         self.cfg = scenario.robot(robot_id)
         self.id = robot_id
         self.node = node
@@ -36,6 +39,11 @@ class RobotProcess:
         self.motivation = build_motivation(
             scenario.motivation, {b.id: b.value for b in scenario.world.bases})
         self.reward = 0.0
+        self._ckpt = checkpoint.path_for(run_dir, robot_id) if run_dir is not None else None
+        self._next_ckpt = 0.0
+        self._last_p: Perception | None = None
+        if self._ckpt is not None:
+            self._restore()
         self.lockstep = scenario.world.clock == "lockstep"
         keys = node.keys
         self._perceptions = node.subscribe_queue(keys.perception(robot_id), Perception)
@@ -47,6 +55,23 @@ class RobotProcess:
         self._next_status = 0.0
         self._last_led = 0.0
         self._last_t: float | None = None
+
+    def _restore(self) -> None:
+        data = checkpoint.load(self._ckpt, self.id)
+        if data is None:
+            return
+        if data["controller"] is not None and hasattr(self.controller, "restore"):
+            self.controller.restore(data["controller"])
+        self.motivation.restore(MotivationState.from_dict(data["motivation"]))
+        log.info("robot %s continues from its checkpoint of t = %.1f s", self.id, data["t"])
+
+    def save_checkpoint(self) -> None:
+        """Write the robot's knowledge to its run directory (atomically)."""
+        if self._ckpt is None or self._last_p is None:
+            return
+        knowledge = getattr(self.controller, "knowledge", None)
+        checkpoint.save(self._ckpt, self.id, self._last_p.tick, self._last_p.t,
+                        knowledge() if knowledge else None, self.motivation.state.to_dict())
 
     def _next(self, timeout: float) -> Perception | None:
         try:
@@ -72,6 +97,10 @@ class RobotProcess:
         self.ticks += 1
         self._last_led = cmd.led
         self.deliveries += sum(1 for e in p.events if e.kind == "delivered" and e.robot == self.id)
+        self._last_p = p
+        if self._ckpt is not None and p.t >= self._next_ckpt:
+            self._next_ckpt = p.t + self.cfg.checkpoint_period
+            self.save_checkpoint()
         if p.t >= self._next_status:
             self._next_status = p.t + self.cfg.status_period
             self._status.put(RobotStatus(
@@ -86,7 +115,10 @@ class RobotProcess:
         # Subscribed above, before the token: the world's first perception cannot be missed.
         self.node.declare_alive("robot", self.id)
         log.info("robot %s alive (%s controller)", self.id, self.controller.name)
-        while not stop.is_set():
-            p = self._next(0.2)
-            if p is not None:
-                self.handle(p)
+        try:
+            while not stop.is_set():
+                p = self._next(0.2)
+                if p is not None:
+                    self.handle(p)
+        finally:
+            self.save_checkpoint()

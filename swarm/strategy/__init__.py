@@ -1,7 +1,23 @@
-"""Strategy layer (§5): experience, adaptive regions, SMDP, prioritized sweeping, exploration.
+"""Strategy layer (§5): one `Strategy` per motivation.
 
-One `Strategy` per motivation. The layer is pure: no I/O, no clock (durations and times come in
-as data), randomness only from the `numpy.random.Generator` handed in.
+| module                  | thesis                             | holds                                     |
+|-------------------------|------------------------------------|-------------------------------------------|
+| config.py               | §7.2                               | `StrategyConfig` (all parameters)         |
+| experience.py           | Eq. 5.1, §5.5.5, Fig. 8.9          | rows (o, a, d, r, rho, f) in episodes     |
+| abstraction.py          | §5.4, Eq. 5.21, 5.22               | xi by nearest neighbour, split, merge     |
+| smdp.py                 | Eq. 5.15-5.20, 5.23                | n, gamma-hat, sigma_r, sigma_rho, R-hat   |
+| sweeping.py             | Eq. 5.15, 5.16, [128]              | V, pi by prioritized sweeping             |
+| exploration.py          | §5.7, Fig. 5.4                     | P_f with GLIE epsilon                     |
+| sampling.py             | §5.6                               | theta_o, theta_r, theta_t triggers        |
+| model.py                | §5.5                               | keeps the parts above consistent          |
+| heuristics.py           | §5.5                               | heuristic interface and registry          |
+| failure_heuristic.py    | §5.5.2, Eq. 5.27                   | split by failed / succeeded traces        |
+| transition_heuristic.py | §5.5.1, Eq. 5.23-5.26              | split by clustering Q(s, a, s')           |
+| strategy.py             | §5, Fig. 5.2                       | the facade: observe, act, status, to_dict |
+| bench.py                | —                                  | cost of one step (timer handed in)        |
+
+The layer is pure: no I/O, no clock (durations and times come in as data), randomness only
+from the `numpy.random.Generator` handed in.
 """
 
 from __future__ import annotations

@@ -224,7 +224,7 @@ class Abstraction:
         allg = np.concatenate(groups)
         if len(np.unique(allg)) != len(allg):
             raise StrategyError("split groups overlap")
-        if np.any(self.regions_of(allg) != region):
+        if any(int(i) not in self._slot for i in allg) or np.any(self.regions_of(allg) != region):
             raise StrategyError(f"split groups must hold only members of region {region}")
         new = [self.new_region() for _ in groups]
         gslots = np.fromiter((self._slot[int(i)] for i in allg), dtype=np.int64)

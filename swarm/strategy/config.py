@@ -45,6 +45,8 @@ class StrategyConfig:
     """Bellman backups of prioritized sweeping per strategy step (ours; Moore & Atkeson use a few)."""
     sweep_tolerance: float = _p(1e-6, lo=0.0)
     """A region enters the sweeping queue only if its priority (Bellman error) exceeds this (ours)."""
+    tie_tolerance: float = _p(1e-4, lo=0.0)
+    """Q values within this of the best count as ties of Eq. 5.16; act() breaks ties at random (ours)."""
     epsilon: float = _p(0.1, lo=0.0, hi=0.5)
     """epsilon of P_f (Fig. 5.4): random-action probability when the greedy action never fails (ours)."""
     epsilon_visits: float | None = _p(500.0, lo=1e-9, optional=True)

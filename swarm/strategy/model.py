@@ -39,7 +39,7 @@ class RegionModel:
                                        config.tree_dead_fraction)
         self.smdp = SmdpModel(config.beta)
         self.sweeping = PrioritizedSweeping(self.smdp, n_actions, config.initial_q,
-                                            config.sweep_tolerance)
+                                            config.sweep_tolerance, config.tie_tolerance)
         self.splits = 0
         self.merges = 0
 

@@ -11,9 +11,10 @@ Unknown (s, a) pairs — actions never tried in s — have Q = `initial_q` and t
 Eq. 5.15/5.16; a region with no experience has V = initial_q. The default 0 is *neutral* ("no
 reward expected"): it is optimistic when the motivation layer mostly hands out costs (negative
 rho), which then makes the greedy policy try every action once, and pessimistic when it hands out
-gains, where exploration (P_f, Fig. 5.4) has to find them. Ties in Eq. 5.16 go to the lowest
-action index; `Strategy.act` draws among tied actions with its generator instead, so that
-before any reward has been seen the policy is a random walk rather than a fixed cycle.
+gains, where exploration (P_f, Fig. 5.4) has to find them. Ties in Eq. 5.16 (Q within
+`tie_tolerance`) go to the lowest action index; `Strategy.act` draws among tied actions with its
+generator instead, so that before any reward has been seen the policy is a random walk rather
+than a fixed cycle.
 
 `value_iteration` solves the same Bellman equation by full sweeps (Eq. 5.9 with the SMDP model);
 it is the reference that prioritized sweeping must converge to.
@@ -33,11 +34,12 @@ class PrioritizedSweeping:
     """V(s) and pi(s) of Eq. 5.15/5.16 over an `SmdpModel`, updated by prioritized sweeping."""
 
     def __init__(self, model: SmdpModel, n_actions: int, initial_q: float = 0.0,
-                 tolerance: float = 1e-6) -> None:
+                 tolerance: float = 1e-6, tie_tolerance: float = 1e-4) -> None:
         self.model = model
         self.n_actions = int(n_actions)
         self.initial_q = float(initial_q)
         self.tolerance = float(tolerance)
+        self.tie_tolerance = float(tie_tolerance)
         self.values: dict[int, float] = {}
         self._heap: list[tuple[float, int, int]] = []
         self._prio: dict[int, float] = {}
@@ -73,14 +75,26 @@ class PrioritizedSweeping:
         return int(self.greedy_set(s)[0])
 
     def greedy_set(self, s: int) -> np.ndarray:
-        """All actions whose Q(s, a) ties with the maximum (within 1e-9 relative), ascending."""
+        """All actions whose Q(s, a) is within `tie_tolerance` of the maximum, ascending.
+
+        Sweeping leaves values accurate to about tolerance / (1 - gamma), so closer Q values
+        are not told apart."""
         q = self.q_values(s)
-        best = q.max()
-        return np.flatnonzero(q >= best - 1e-9 * max(1.0, abs(best)))
+        return np.flatnonzero(q >= q.max() - self.tie_tolerance)
+
+    def best_q(self, s: int) -> float:
+        """max_a Q(s, a), the right-hand side of Eq. 5.15 (plain Python: the hot path)."""
+        acts = [a for a in self.model.actions(s) if a < self.n_actions]
+        best = self.initial_q if len(acts) < self.n_actions else -np.inf
+        for a in acts:
+            q = self.model.q_value(s, a, self.values, self.initial_q)
+            if q > best:
+                best = q
+        return float(best)
 
     def bellman_error(self, s: int) -> float:
         """|max_a Q(s, a) - V(s)|."""
-        return abs(float(self.q_values(s).max()) - self.value(s))
+        return abs(self.best_q(s) - self.value(s))
 
     # -- sweeping -----------------------------------------------------------------------------
     def touch(self, regions: Iterable[int]) -> None:
@@ -102,7 +116,7 @@ class PrioritizedSweeping:
 
     def backup(self, s: int) -> float:
         """V(s) <- max_a Q(s, a) (Eq. 5.15); queue predecessors; returns |Delta V(s)|."""
-        new = float(self.q_values(s).max())
+        new = self.best_q(s)
         delta = abs(new - self.value(s))
         self.values[s] = new
         self.backups += 1

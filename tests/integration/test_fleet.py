@@ -255,3 +255,34 @@ def test_sigterm_to_supervisor_stops_cleanly_with_a_summary(tmp_path, endpoint):
     s = summary(tmp_path)
     assert s["interrupted"] and s["exit_codes"]["r1"] == [0] and s["exit_codes"]["world"] == [0]
     assert events(tmp_path)[-1]["kind"] == "end"
+
+
+def test_learning_robot_continues_from_its_checkpoint_after_sigkill(tmp_path, endpoint):
+    cfg = tmp_path / "learn.toml"
+    cfg.write_text((CONFIGS / "ctf1.toml").read_text().replace(
+        'controller = "scripted"', 'controller = "learning"\ncheckpoint_period = 2.0'))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--wall-seconds", "40", "--run-dir", str(rd), "--listen",
+                    endpoint, "--quiet")
+    try:
+        statuses = Waiter()
+        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+        with Node(spec, "ctf1") as node:
+            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+            statuses.wait(lambda k, st: st.extra.get("experience", 0) >= 8, timeout=90)
+            pid = json.loads((rd / "processes.json").read_text())["r1"]["pid"]
+            os.kill(pid, signal.SIGKILL)
+            saved = json.loads((rd / "knowledge" / "r1.json").read_text())
+            strategy = saved["controller"]["strategies"][0]
+            saved_experience = len(strategy["labels"])
+            saved_regions = len(set(strategy["labels"]))
+            _, after = statuses.wait(lambda k, st: st.restarts == 1, timeout=90)
+        proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert saved_experience >= 5
+    assert after.extra["experience"] >= saved_experience
+    assert after.extra["regions"] >= 1 and saved_regions >= 1
+    assert after.extra["regions"] == saved_regions or after.extra["experience"] > saved_experience
+    assert proc.returncode == 0
