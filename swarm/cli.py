@@ -511,6 +511,34 @@ def bench_experiment(
         json_file.write_text(json.dumps(rows, indent=2))
 
 
+@bench_app.command("strategy")
+@user_errors
+def bench_strategy(
+    sizes: Annotated[str, typer.Option(help="Experience sizes, comma separated.")]
+    = "1000,5000,10000",
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Cost of one strategy step (observe + act, heuristics included) at given experience sizes."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.strategy.bench import bench_strategy as run
+
+    counts = _counts(sizes)
+    rows = run(tuple(counts), timer=time.perf_counter)
+    t = Table(title="strategy step (target: median <= 1 ms at 5k interactions)")
+    for col in ("interactions", "median ms", "p99 ms", "regions"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        t.add_row(str(r.get("size", r.get("interactions"))), f"{r['median_ms']:.3f}",
+                  f"{r['p99_ms']:.3f}", str(r.get("regions", "")))
+    Console().print(t)
+    if json_file:
+        json_file.write_text(json.dumps(rows, indent=2))
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="swarm")
