@@ -26,6 +26,8 @@ SCALARS = [
     ("mean_episode_time", "mean time per episode (s)", "time"),
     ("homogeneity", "goal-choice homogeneity G(X)", "homogeneity"),
     ("drops", "grasps lost per run", "failures"),
+    ("final_experience", "experience size at the end", "experience"),
+    ("final_regions", "regions at the end", "regions"),
 ]
 CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
           "failures": "drops", "experience": "experience", "regions": "regions"}
@@ -61,11 +63,21 @@ def collect(out: Path) -> dict:
             if is_finished(rd):
                 summ = json.loads((rd / "summary.json").read_text())
                 robots = list(summ["deliveries"]["per_robot"])
+                statuses = _read_jsonl(rd / "status.jsonl")
                 eps = metrics.episodes(_read_jsonl(rd / "events.jsonl"), values, robots,
-                                       _read_jsonl(rd / "status.jsonl"))
+                                       statuses)
                 totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"])
+                for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots
+                    last = {st["id"]: st["extra"][key] for st in statuses
+                            if key in st.get("extra", {})}
+                    totals[f"final_{key}"] = (sum(last.values()) / len(last) if last
+                                              else math.nan)
+                short = (rec.get("episodes") is not None and
+                         min(summ["deliveries"]["per_robot"].values(), default=0)
+                         < rec["episodes"])
                 c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
-                                  "totals": totals, "per_index": metrics.per_index(eps, bases)})
+                                  "totals": totals, "per_index": metrics.per_index(eps, bases),
+                                  "short": short})
             elif (rd / "failed.json").exists():
                 c["failed"].append({"seed": seed, **json.loads((rd / "failed.json").read_text())})
             else:
@@ -235,6 +247,15 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         ov = ", ".join(f"`{k_} = {json.dumps(v)}`" for k_, v in rec["conditions"][cond].items())
         lines.append(f"| {cond} | {ov or '(none)'} | {len(c['runs'])} | {len(c['failed'])} | "
                      f"{len(c['missing'])} |")
+    short = [(cond, r) for cond, c in conds.items() for r in c["runs"] if r.get("short")]
+    if short:
+        lines += ["", f"Runs that reached the time cap ({rec['max_sim_seconds']:g} s) before "
+                  f"every robot had {rec['episodes']} deliveries (in the statistics with the "
+                  "episodes they made):", ""]
+        for cond, r in short:
+            per = r["summary"]["deliveries"]["per_robot"]
+            lines.append(f"- {cond}, seed {r['seed']}: deliveries "
+                         + ", ".join(f"{k} {v}" for k, v in per.items()))
     failed = [(cond, fl) for cond, c in conds.items() for fl in c["failed"]]
     if failed:
         lines += ["", "Failed runs (not in the statistics):", ""]

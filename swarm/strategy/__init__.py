@@ -13,6 +13,8 @@
 | heuristics.py           | §5.5                               | heuristic interface and registry          |
 | failure_heuristic.py    | §5.5.2, Eq. 5.27                   | split by failed / succeeded traces        |
 | transition_heuristic.py | §5.5.1, Eq. 5.23-5.26              | split by clustering Q(s, a, s')           |
+| reward_heuristic.py     | §5.5.3, Eq. 5.28, Alg. 1           | split at a reward-rate variance switch    |
+| simplification_heuristic.py | §5.5.4, Eq. 5.29-5.31          | chain and sibling merges                  |
 | strategy.py             | §5, Fig. 5.2                       | the facade: observe, act, status, to_dict |
 | bench.py                | —                                  | cost of one step (timer handed in)        |
 

@@ -10,8 +10,8 @@ values and the sweeping queue stay consistent in one place (model.py).
 |------------------|--------------------------------------|--------------------------|--------------|
 | "failure"        | §5.5.2, Eq. 5.27                     | failure_heuristic.py     | implemented  |
 | "transition"     | §5.5.1, Eq. 5.23-5.26 (QVar)         | transition_heuristic.py  | implemented  |
-| "reward"         | §5.5.3, Eq. 5.28, Alg. 1             | —                        | not yet      |
-| "simplification" | §5.5.4, Eq. 5.29-5.31 (chain/sibling)| —                        | not yet      |
+| "reward"         | §5.5.3, Eq. 5.28, Alg. 1             | reward_heuristic.py      | implemented  |
+| "simplification" | §5.5.4, Eq. 5.29-5.31 (chain/sibling)| simplification_heuristic.py | implemented |
 
 The experience heuristic (§5.5.5) is not a proposal-maker: it is the horizon theta_M of the
 experience, enforced by `RegionModel.enforce_horizon`.
@@ -82,9 +82,23 @@ def _transition(config: StrategyConfig) -> Heuristic:
     return TransitionHeuristic(config)
 
 
+def _reward(config: StrategyConfig) -> Heuristic:
+    from swarm.strategy.reward_heuristic import RewardHeuristic
+
+    return RewardHeuristic(config)
+
+
+def _simplification(config: StrategyConfig) -> Heuristic:
+    from swarm.strategy.simplification_heuristic import SimplificationHeuristic
+
+    return SimplificationHeuristic(config)
+
+
 _REGISTRY: dict[str, Callable[[StrategyConfig], Heuristic]] = {
     "failure": _failure,
     "transition": _transition,
+    "reward": _reward,
+    "simplification": _simplification,
 }
 
 
