@@ -51,7 +51,7 @@ class StrategyConfig:
     """epsilon of P_f (Fig. 5.4): random-action probability when the greedy action never fails (ours)."""
     epsilon_visits: float | None = _p(500.0, lo=1e-9, optional=True)
     """GLIE decay: epsilon(s) = epsilon * c / (c + n(s)) after n(s) transitions from s; None = constant."""
-    heuristics: tuple[str, ...] = _p(("failure", "transition"), choices=HEURISTIC_NAMES)
+    heuristics: tuple[str, ...] = _p(HEURISTIC_NAMES, choices=HEURISTIC_NAMES)
     """Abstraction heuristics in the order they are tried after each interaction (§5.5)."""
     theta_tv: float = _p(0.2, lo=0.0)
     """Transition heuristic: split when QVar > theta_TV, Eq. 5.26 (§7.2: 0.2)."""
