@@ -108,6 +108,7 @@ class RobotProcess:
                 state=self.controller.state(), deliveries=self.deliveries, led=cmd.led,
                 dropped=self.node.drops.total, restarts=self.restarts,
                 extra={"wellbeing": m.wellbeing, "mu": m.mu[m.active], "reward": self.reward,
+                       "active_drive": float(m.active),
                        **self.controller.status_extra()}))
 
     def run(self, stop: threading.Event) -> None:
