@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from swarm.strategy.config import StrategyConfig
-from swarm.strategy.heuristics import Proposal, Split, greedy_action
+from swarm.strategy.heuristics import Proposal, Split, splittable_action
 from swarm.strategy.model import RegionModel
 
 
@@ -34,10 +34,8 @@ class FailureHeuristic:
     def propose(self, model: RegionModel, region: int,
                 rng: np.random.Generator | None) -> Proposal | None:
         """Split `region` into failed and succeeded traces of its greedy action, or None."""
-        if model.abstraction.n_regions >= self.max_regions:
-            return None
-        a = greedy_action(model, region)
-        if model.smdp.n_sa(region, a) < self.min_visits:
+        a = splittable_action(model, region, self.min_visits, self.max_regions)
+        if a is None:
             return None
         f = model.smdp.failure_rate(region, a)
         if not self.theta_f < f < 1.0 - self.theta_f:

@@ -70,6 +70,16 @@ def greedy_action(model: RegionModel, region: int) -> int:
     return model.sweeping.greedy(region)
 
 
+def splittable_action(model: RegionModel, region: int, min_visits: int,
+                      max_regions: int) -> int | None:
+    """pi(s) when `region` may be split on its greedy traces: the region budget is not spent and
+    pi(s) was tried at least `min_visits` times; None otherwise (the split heuristics' guard)."""
+    if model.abstraction.n_regions >= max_regions:
+        return None
+    a = greedy_action(model, region)
+    return a if model.smdp.n_sa(region, a) >= min_visits else None
+
+
 def _failure(config: StrategyConfig) -> Heuristic:
     from swarm.strategy.failure_heuristic import FailureHeuristic
 

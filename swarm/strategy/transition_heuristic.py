@@ -28,7 +28,7 @@ import numpy as np
 from sklearn.cluster import KMeans
 
 from swarm.strategy.config import StrategyConfig
-from swarm.strategy.heuristics import Proposal, Split, greedy_action
+from swarm.strategy.heuristics import Proposal, Split, splittable_action
 from swarm.strategy.model import RegionModel
 
 
@@ -62,10 +62,8 @@ class TransitionHeuristic:
     def propose(self, model: RegionModel, region: int,
                 rng: np.random.Generator | None) -> Proposal | None:
         """Split `region` by clusters of Q(s, a, s') over its greedy traces, or None."""
-        if model.abstraction.n_regions >= self.max_regions:
-            return None
-        a = greedy_action(model, region)
-        if model.smdp.n_sa(region, a) < self.min_visits:
+        a = splittable_action(model, region, self.min_visits, self.max_regions)
+        if a is None:
             return None
         value, succ, q = qvar(model, region, a)
         if value <= self.theta_tv:
