@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -64,3 +65,24 @@ class Waiter:
             ok = self._cond.wait_for(lambda: any(pred(*i) for i in self.items), timeout)
         assert ok, f"nothing matched within {timeout} s; got {self.items[-5:]}"
         return next(i for i in self.items if pred(*i))
+
+
+@contextlib.contextmanager
+def watching_status(endpoint: str, fleet: str, robot: str | None = "r1"):
+    """A client on a fleet's router (waiting for it to come up) with a Waiter of robot status:
+    of one robot, or of every robot with `robot=None`."""
+    from swarm.bus.node import Node
+    from swarm.bus.session import SessionSpec
+    from swarm.protocol import RobotStatus
+
+    statuses = Waiter()
+    spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
+    with Node(spec, fleet) as node:
+        key = node.keys.status(robot) if robot else node.keys.all_status()
+        node.subscribe(key, RobotStatus, statuses)
+        yield node, statuses
+
+
+def pids(run_dir: Path) -> dict[str, int]:
+    """Process name → pid of a running fleet, from its processes.json."""
+    return {k: v["pid"] for k, v in json.loads((run_dir / "processes.json").read_text()).items()}

@@ -9,16 +9,15 @@ import time
 
 import pytest
 
-from swarm.bus.node import Node
-from swarm.bus.session import SessionSpec
-from swarm.protocol import Command, Perception, RobotStatus, WorldEvent
+from swarm.protocol import Command
 from tests.integration.conftest import (
     CONFIGS,
-    Waiter,
     events,
+    pids,
     summary,
     swarm,
     swarm_bg,
+    watching_status,
     without_wall,
 )
 
@@ -72,16 +71,13 @@ def test_sigkilled_robot_is_restarted(tmp_path, endpoint):
     proc = swarm_bg("up", CTF1, "--seed", "3", "--wall-seconds", "12", "--run-dir", str(tmp_path),
                     "--listen", endpoint, "--quiet")
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf1") as node:
-            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: st.restarts == 0)
             # `swarm status` sees the live fleet through the same router
             st = swarm("status", "--connect", endpoint, "--fleet", "ctf1")
             assert st.returncode == 0, st.stderr
             assert "world" in st.stdout and "r1" in st.stdout
-            pid = json.loads((tmp_path / "processes.json").read_text())["r1"]["pid"]
+            pid = pids(tmp_path)["r1"]
             killed_at = time.time()
             os.kill(pid, signal.SIGKILL)
             statuses.wait(lambda k, st: st.restarts == 1)  # the new process is running
@@ -115,10 +111,7 @@ def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, 
            bytes.fromhex("82a474797065a3636d64a17602"),  # {"type": "cmd", "v": 2}
            bytes.fromhex("81a474797065c0")]  # {"type": nil}
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf1") as node:
-            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: True)
             cmd_pub = node.publisher(node.keys.cmd("r1"), lossless=True)
             perc_pub = node.publisher(node.keys.perception("r1"), lossless=True)
@@ -162,7 +155,6 @@ def test_three_base_fleet_runs(tmp_path):
     assert starts and starts[0]["detail"]["robots"] == 6
 
 
-_ = (Perception, WorldEvent)
 
 
 def _pid_alive(pid: int) -> bool:
@@ -182,20 +174,17 @@ def test_ctrl_c_stops_everything_without_orphans(tmp_path, endpoint):
     proc = swarm_bg("up", str(CONFIGS / "ctf3.toml"), "--wall-seconds", "120", "--run-dir",
                     str(tmp_path), "--listen", endpoint, "--quiet")
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf3") as node:
-            node.subscribe(node.keys.all_status(), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf3", None) as (node, statuses):
             for rid in ("r1", "r2", "r3", "r4", "b1", "b2"):
                 statuses.wait(lambda k, st, rid=rid: st.id == rid)
-        pids = [p["pid"] for p in json.loads((tmp_path / "processes.json").read_text()).values()]
+        started = list(pids(tmp_path).values())
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, out + err
-    assert [p for p in pids if _pid_alive(p)] == []
+    assert [p for p in started if _pid_alive(p)] == []
     s = summary(tmp_path)
     assert s["interrupted"] and not s["completed"]
     assert "run interrupted" in out
@@ -209,12 +198,9 @@ def test_robot_that_may_not_restart_fails_the_run(tmp_path, endpoint):
     proc = swarm_bg("up", str(cfg), "--sim-seconds", "900", "--run-dir", str(rd), "--listen",
                     endpoint, "--quiet")
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf1") as node:
-            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: True)
-            os.kill(json.loads((rd / "processes.json").read_text())["r1"]["pid"], signal.SIGKILL)
+            os.kill(pids(rd)["r1"], signal.SIGKILL)
             out, err = proc.communicate(timeout=90)
     finally:
         if proc.poll() is None:
@@ -239,19 +225,16 @@ def test_sigterm_to_supervisor_stops_cleanly_with_a_summary(tmp_path, endpoint):
     proc = swarm_bg("up", CTF1, "--wall-seconds", "120", "--run-dir", str(tmp_path),
                     "--listen", endpoint, "--quiet")
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf1") as node:
-            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: True)
-        pids = [p["pid"] for p in json.loads((tmp_path / "processes.json").read_text()).values()]
+        started = list(pids(tmp_path).values())
         proc.send_signal(signal.SIGTERM)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 128 + signal.SIGTERM, out + err
-    assert [p for p in pids if _pid_alive(p)] == []
+    assert [p for p in started if _pid_alive(p)] == []
     s = summary(tmp_path)
     assert s["interrupted"] and s["exit_codes"]["r1"] == [0] and s["exit_codes"]["world"] == [0]
     assert events(tmp_path)[-1]["kind"] == "end"
@@ -265,12 +248,9 @@ def test_learning_robot_continues_from_its_checkpoint_after_sigkill(tmp_path, en
     proc = swarm_bg("up", str(cfg), "--wall-seconds", "40", "--run-dir", str(rd), "--listen",
                     endpoint, "--quiet")
     try:
-        statuses = Waiter()
-        spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=60)
-        with Node(spec, "ctf1") as node:
-            node.subscribe(node.keys.status("r1"), RobotStatus, statuses)
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: st.extra.get("experience", 0) >= 8, timeout=90)
-            pid = json.loads((rd / "processes.json").read_text())["r1"]["pid"]
+            pid = pids(rd)["r1"]
             os.kill(pid, signal.SIGKILL)
             saved = json.loads((rd / "knowledge" / "r1.json").read_text())
             strategy = saved["controller"]["strategies"][0]
