@@ -539,6 +539,39 @@ def bench_strategy(
         json_file.write_text(json.dumps(rows, indent=2))
 
 
+@bench_app.command("skill")
+@user_errors
+def bench_skill(
+    ticks: Annotated[int, typer.Option(help="Control ticks to measure.")] = 300,
+    seed: Annotated[int, typer.Option(help="Seed of the workload.")] = 0,
+    budget_ms: Annotated[float | None, typer.Option(help="Wall-time budget per tick (realtime mode); "
+                                                    "default: the evaluation caps only.")] = None,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Cost of one error-minimizer tick (§6.2.3) and its expected error against unbounded COBYLA."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.skill.bench import bench_skill as run
+
+    if ticks < 1:
+        raise _fail("--ticks must be at least 1")
+    r = run(seed, timer=time.perf_counter, ticks=ticks,
+            budget_s=None if budget_ms is None else budget_ms / 1e3)
+    t = Table(title="error minimizer per tick (target: median <= 2 ms, p99 <= 10 ms, "
+                    "expected error within 5 % of the unbounded optimum)")
+    for col in ("ticks", "median ms", "p99 ms", "evaluations", "gap median", "gap p95", "within 5 %"):
+        t.add_column(col, justify="right")
+    t.add_row(str(r["ticks"]), f"{r['median_ms']:.3f}", f"{r['p99_ms']:.3f}",
+              f"{r['evaluations_median']:.0f}", f"{r['gap_median']:.2%}", f"{r['gap_p95']:.2%}",
+              f"{r['within_5pct']:.0%}")
+    Console().print(t)
+    if json_file:
+        json_file.write_text(json.dumps(r, indent=2))
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="swarm")

@@ -21,6 +21,7 @@ from typing import Any
 
 from swarm.errors import ConfigError
 from swarm.motivation.config import MotivationConfig, build_drive
+from swarm.skill.config import SkillConfig
 from swarm.strategy.config import StrategyConfig
 
 
@@ -164,7 +165,10 @@ class RobotConfig:
     """Number of robots in this group."""
     controller: str = _p("scripted", choices=("scripted", "learning"))
     """What turns perceptions into commands: hand-written skills, or the motivation and
-    strategy layers learning over the manual skills (§7.4)."""
+    strategy layers learning (§7.4) over the skills named by `skills`."""
+    skills: str = _p("scripted", choices=("scripted", "learned"))
+    """Learning controller's action set: the hand-made skills ("manual", §7.4) or skills the
+    skill layer learns by motor babbling ("learned", §6, §7.3: the fully autonomous robot)."""
     target_base: str = _p("nearest")
     """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
     morphology: MorphologyConfig = _p(factory=MorphologyConfig)
@@ -173,6 +177,8 @@ class RobotConfig:
     """Perception parameters."""
     strategy: StrategyConfig = _p(factory=StrategyConfig)
     """Parameters of the strategy layer (§5; defaults from §7.2), for controller = "learning"."""
+    skill: SkillConfig = _p(factory=SkillConfig)
+    """Parameters of the skill layer (§6; defaults from §7.3), for skills = "learned"."""
     restart: str = _p("always", choices=("always", "never"))
     """Whether the supervisor restarts this robot's process when it dies."""
     restart_limit: int = _p(5, lo=0, hi=1000)

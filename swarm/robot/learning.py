@@ -10,8 +10,14 @@ interaction (o, a, d, (r, rho), f) is recorded (Eq. 5.1): d the simulated time i
 sum of the transition rewards and rho the mean reward rate over it (both split per Eq. 5.11 by
 the motivation layer on every tick), f = the skill failed. The next action is chosen at once
 from the new observation. Choice where the thesis is silent: a skill is not interrupted by
-the sample-frequency triggers of §5.6, because the manual skills are short and their end is
-the natural sample point.
+the sample-frequency triggers of §5.6, because the skills end by themselves (success, abort or
+time limit) and their end is the natural sample point.
+
+With `skills = "learned"` the action set is the skill layer's (§6, `swarm.robot.learned`): the
+robot starts in exploration mode, where the skill layer babbles and the strategy waits (§6.1);
+each skill it notifies becomes one more action (`Strategy.add_actions`); the strategy takes
+control (§5.7) when the skill layer has nothing left to train, or after
+`skill.exploration_limit` seconds once at least one skill is reliable.
 """
 
 from __future__ import annotations
@@ -21,13 +27,14 @@ import numpy as np
 from swarm.config import RobotConfig, Scenario
 from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception
+from swarm.robot.learned import LearnedSkills
 from swarm.robot.preprocess import collect_observation, push_observation
 from swarm.robot.skills import RUNNING, manual_skills
 from swarm.strategy import Strategy
 
 
 class LearningController:
-    """Motivation → strategy → manual skills."""
+    """Motivation → strategy → skills (hand-made, or learned by the skill layer)."""
 
     name = "learning"
 
@@ -39,10 +46,11 @@ class LearningController:
         mot = scenario.motivation
         self.drive = mot.drive
         self.goal_base = mot.goal_base or (self.base_ids[0] if self.base_ids else "")
-        self.skills = manual_skills(robot, self.base_ids)
-        obs_dim = 4 if self.drive == "push" else 3
-        # one drive per robot in the shipped scenarios: one strategy
-        self.strategies = [Strategy(obs_dim, len(self.skills), robot.strategy)]
+        self.obs_dim = 4 if self.drive == "push" else 3
+        self.learned = LearnedSkills(robot) if robot.skills == "learned" else None
+        self.skills = [] if self.learned else manual_skills(robot, self.base_ids)
+        # one drive per robot in the shipped scenarios: one strategy (none until there are actions)
+        self.strategies = [] if self.learned else [Strategy(self.obs_dim, len(self.skills), robot.strategy)]
         self._action: int | None = None
         self._r = 0.0
         self._rho_integral = 0.0
@@ -60,10 +68,17 @@ class LearningController:
         return self._state
 
     def status_extra(self) -> dict[str, float]:
-        st = self.strategies[0].status()
-        return {**st, "action": float(-1 if self._action is None else self._action)}
+        st = self.strategies[0].status() if self.strategies else {"regions": 0.0, "experience": 0.0}
+        out = {**st, "action": float(-1 if self._action is None else self._action)}
+        if self.learned:
+            out.update(self.learned.status())
+        return out
 
     def step(self, p: Perception, motivation: MotivationState) -> Command:
+        if self.learned is not None:
+            self.learned.perceive(p)
+            if self.learned.exploring:
+                return self._explore(p)
         strategy = self.strategies[motivation.active if motivation.active < len(self.strategies)
                                    else 0]
         dt = 0.0 if self._last_t is None else p.t - self._last_t
@@ -86,13 +101,36 @@ class LearningController:
             result = self.skills[self._action].step(p)
         return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=False)
 
+    def _explore(self, p: Perception) -> Command:
+        """§6.1.1: the skill layer babbles and trains; the strategy waits and collects actions."""
+        learned = self.learned
+        result = learned.explore(p, self.rng)
+        new = learned.new_actions()
+        if new:
+            self.skills.extend(new)
+            if self.strategies:
+                self.strategies[0].add_actions(len(new))
+            else:
+                self.strategies = [Strategy(self.obs_dim, len(self.skills), self.robot.strategy)]
+        if self.skills and learned.done_exploring(p.t):
+            learned.exploit()
+        self._state = "explore"
+        self._last_t = p.t
+        return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=False)
+
     def knowledge(self) -> dict:
         """Everything learned, as plain data (for the robot's checkpoint)."""
-        return {"strategies": [s.to_dict() for s in self.strategies]}
+        out = {"strategies": [s.to_dict() for s in self.strategies]}
+        if self.learned is not None:
+            out["skill_layer"] = self.learned.to_dict()
+        return out
 
     def restore(self, data: dict) -> None:
         """Continue from `knowledge()`; the skill in progress is not restored (a new one starts)."""
         self.strategies = [Strategy.from_dict(d) for d in data["strategies"]]
+        if self.learned is not None and "skill_layer" in data:
+            self.learned.restore(data["skill_layer"])
+            self.skills = self.learned.actions()
         self._action = None
         self._last_t = None
 

@@ -50,3 +50,27 @@ def collect_observation(p: Perception, base_ids: list[str], sensor_range: float)
     dists = [(math.hypot(b.x - q.x, b.y - q.y), b.id) for b in p.bases]
     d_goal, goal = min(dists)
     return np.array([d_q, d_goal, float(base_ids.index(goal)) if goal in base_ids else -1.0])
+
+
+def factored_perception(p: Perception, features: tuple[str, ...] = ("angle", "distance")
+                        ) -> dict[tuple[str, str], float]:
+    """I_a of §6.1.3 / Eq. 7.6: {(object id, feature): value} for the nearest object and each base.
+
+    The object enters under the deictic id "object" (the thesis' "ball"; the held object while
+    the robot holds one), each seen base under its own id. "angle" is the bearing
+    atan2(y, x) in (-pi, pi] (0 straight ahead, counter-clockwise positive), "distance" the
+    distance in metres of the centre. What is not seen is absent (no triple)."""
+    items: list[tuple[str, float, float]] = []
+    q, _ = _nearest(p.objects, math.inf)
+    if p.self_state.holding >= 0:
+        q = next((o for o in p.objects if o.id == p.self_state.holding), q)
+    if q is not None:
+        items.append(("object", q.x, q.y))
+    items.extend((b.id, b.x, b.y) for b in p.bases)
+    out: dict[tuple[str, str], float] = {}
+    for name, x, y in items:
+        if "angle" in features:
+            out[(name, "angle")] = math.atan2(y, x)
+        if "distance" in features:
+            out[(name, "distance")] = math.hypot(x, y)
+    return out

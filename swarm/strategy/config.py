@@ -8,12 +8,11 @@ it is the default; everything else is our choice and says so.
 
 from __future__ import annotations
 
-import dataclasses
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from swarm.errors import ConfigError, SwarmError
+from swarm.params import check_fields, from_plain, param, to_plain
 
 HEURISTIC_NAMES = ("failure", "transition", "reward", "simplification")
 
@@ -23,10 +22,7 @@ class StrategyError(SwarmError):
     checkpoint cannot be restored (wrong format or version)."""
 
 
-def _p(default: Any, *, lo: float | None = None, hi: float | None = None,
-       choices: tuple | None = None, integer: bool = False, optional: bool = False) -> Any:
-    meta = {"lo": lo, "hi": hi, "choices": choices, "integer": integer, "optional": optional}
-    return field(default=default, metadata=meta)
+_p = param
 
 
 @dataclass(frozen=True)
@@ -85,45 +81,15 @@ class StrategyConfig:
     """Sample frequency: trigger when this many seconds passed since the last trigger (§5.6, empirical)."""
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check_field(f, getattr(self, f.name))
+        check_fields(self, "strategy")
         if self.heuristics and len(set(self.heuristics)) != len(self.heuristics):
             raise ConfigError(f"strategy.heuristics: {list(self.heuristics)!r} names one twice")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists, numbers, strings, None) for a checkpoint or a TOML table."""
-        out = dataclasses.asdict(self)
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+        return to_plain(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> StrategyConfig:
         """The config of `to_dict`; an unknown key is a ConfigError naming it."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ConfigError(f"strategy.{unknown[0]}: unknown key; allowed: {', '.join(sorted(names))}")
-        kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
-        return cls(**kwargs)
-
-
-def _check_field(f: dataclasses.Field, value: Any) -> None:
-    lo, hi, choices = f.metadata.get("lo"), f.metadata.get("hi"), f.metadata.get("choices")
-    key = f"strategy.{f.name}"
-    if value is None:
-        if not f.metadata.get("optional"):
-            raise ConfigError(f"{key}: None is not allowed; give a value")
-        return
-    items = value if isinstance(value, tuple) else (value,)
-    for v in items:
-        if choices is not None:
-            if v not in choices:
-                raise ConfigError(f"{key}: {v!r} is not allowed; use one of {', '.join(choices)}")
-            continue
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise ConfigError(f"{key}: expected a number, got {v!r}")
-        if f.metadata.get("integer") and not isinstance(v, int):
-            raise ConfigError(f"{key}: expected an integer, got {v!r}")
-        if not math.isfinite(v):
-            raise ConfigError(f"{key}: expected a finite number, got {v!r}")
-        if (lo is not None and v < lo) or (hi is not None and v > hi):
-            raise ConfigError(f"{key}: {v!r} is out of range; allowed [{lo}, {hi}]")
+        return from_plain(cls, data, "strategy")

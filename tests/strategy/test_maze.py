@@ -15,6 +15,15 @@ Two abstractions:
   into a neighbour that leads back (a 2-cycle) makes the rare successor near the goal too
   improbable for QVar (Eq. 5.25 weights by P), and nothing splits it. We assert the rate we
   measured (20/24 seeds at 40 episodes) is not lost: at least 6 of 8 seeds.
+  In the larger maze (10 x 8) the heuristics find a shortest path in only about 40 % of the
+  seeds (measured over 12 seeds: 5/12 at 40 and at 120 episodes; 3-7/12 with min_split_visits
+  20 or 40, 6/12 with theta_TV = 0.02, 2/12 without simplification). Traced failure (seed 3):
+  an early QVar split (interaction 104, values barely learned) clusters traces by Q alone and
+  puts (8, 0) next to the goal into one region with (1, 0) near the start; a chain merge
+  (Eq. 5.30) keeps it; the region's value is inflated by its rare successor next to the goal,
+  the neighbour region's greedy action leads back into it (a 2-cycle), and with P = 0.05 for
+  the informative successor QVar stays at 0.011, far below theta_TV = 0.2. The thesis shows one
+  run per maze (Fig. 5.5); this gap is reported, not tested away.
 - a fixed fine abstraction, one region per cell, plugged in as a heuristic (the `Heuristic`
   interface at work): every seed and both maze sizes find a shortest path.
 """

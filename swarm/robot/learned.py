@@ -1,0 +1,112 @@
+"""The skill layer (§6) as the learning controller's action set (`skills = "learned"`).
+
+`LearnedSkills` feeds the skill layer the factored perception I_a of Eq. 7.6 (angle and
+distance of the nearest object and of every base) each tick, runs its exploration mode while
+the strategy waits, and wraps every notified action (a skill bound to objects, Eq. 6.7) in the
+same start/step interface as the hand-made skills, so the strategy treats both alike.
+
+The skill layer controls the two degrees of freedom of §7.3 (forward speed and turn rate). The
+gripper is not one of them: the thesis' Pioneer pushes with a passive gripper, ours has jaws
+that must close to hold, so a fixed reflex closes them while a free object sits between the
+jaws and keeps them closed while holding (our choice; it is morphology, not a learned skill, and
+it is the same test the hand-made approach skill uses).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from swarm.config import RobotConfig
+from swarm.protocol import Perception
+from swarm.robot.preprocess import factored_perception
+from swarm.robot.skills import RUNNING, SkillStep
+from swarm.skill.layer import EXPLORATION, SkillLayer
+
+
+class GripReflex:
+    """Close the jaws while a free object sits between them; hold what is held."""
+
+    def __init__(self, robot: RobotConfig) -> None:
+        m = robot.morphology
+        self.front = m.chassis[0] / 2
+        self.depth = m.gripper_length
+        self.half_span = m.gripper_span / 2
+
+    def __call__(self, p: Perception) -> bool:
+        if p.self_state.gripper == "holding":
+            return True
+        return any(self.front <= o.x <= self.front + self.depth and abs(o.y) < self.half_span
+                   for o in p.objects)
+
+
+class LearnedAction:
+    """One notified action of the skill layer, with the hand-made skills' start/step interface."""
+
+    def __init__(self, owner: LearnedSkills, index: int) -> None:
+        self.owner = owner
+        self.index = index
+        self.name = owner.layer.actions[index].name
+
+    def start(self, p: Perception) -> None:
+        self.owner.layer.start(self.index, self.owner.percept, p.t)
+
+    def step(self, p: Perception) -> SkillStep:
+        motor, status = self.owner.layer.execute(self.owner.percept, p.t)
+        return SkillStep((float(motor[0]), float(motor[1])), self.owner.grip(p), status)
+
+
+class LearnedSkills:
+    """The skill layer wired to perceptions and commands of one robot."""
+
+    def __init__(self, robot: RobotConfig) -> None:
+        self.robot = robot
+        self.layer = SkillLayer(robot.skill, n_actuators=2)
+        self.grip = GripReflex(robot)
+        self.percept: dict[tuple[str, str], float] = {}
+        self._wrapped = 0
+
+    @property
+    def exploring(self) -> bool:
+        return self.layer.mode == EXPLORATION
+
+    def perceive(self, p: Perception) -> None:
+        """Every tick, in both modes: models, ranking and extremes learn (§6.1.2)."""
+        self.percept = factored_perception(p, self.robot.skill.features)
+        self.layer.perceive(self.percept, p.t)
+
+    def explore(self, p: Perception, rng: np.random.Generator) -> SkillStep:
+        """One exploration tick (§6.1.1)."""
+        motor = self.layer.explore(self.percept, p.t, rng)
+        return SkillStep((float(motor[0]), float(motor[1])), self.grip(p), RUNNING)
+
+    def new_actions(self) -> list[LearnedAction]:
+        """Actions notified since the last call, wrapped (§6.2.1.3)."""
+        self.layer.pop_new_actions()
+        new = [LearnedAction(self, i) for i in range(self._wrapped, len(self.layer.actions))]
+        self._wrapped = len(self.layer.actions)
+        return new
+
+    def actions(self) -> list[LearnedAction]:
+        """All notified actions, wrapped (after a restore)."""
+        self._wrapped = len(self.layer.actions)
+        return [LearnedAction(self, i) for i in range(self._wrapped)]
+
+    def done_exploring(self, t: float) -> bool:
+        """§5.7: the strategy takes over when nothing is left to train or exploration took too long."""
+        return bool(self.layer.actions) and (
+            self.layer.exhausted() or self.layer.explored_for(t) > self.robot.skill.exploration_limit)
+
+    def exploit(self) -> None:
+        self.layer.exploit()
+
+    def status(self) -> dict[str, Any]:
+        return self.layer.status()
+
+    def to_dict(self) -> dict[str, Any]:
+        return self.layer.to_dict()
+
+    def restore(self, data: dict[str, Any]) -> None:
+        self.layer = SkillLayer.from_dict(data, n_actuators=2)
+        self._wrapped = 0

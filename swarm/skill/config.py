@@ -1,0 +1,83 @@
+"""Parameters of the skill layer (§6, values of §7.3 where the thesis has one): one frozen dataclass.
+
+A robot's `[robots.skill]` table fills it (validated by `swarm.params`). The layer splits it into
+the parameters of its parts (`ManagerParams`, `ModelParams`, `MinimizerParams`). §7.3 fixes the
+degrees of freedom (2: forward speed and turn rate), the control function ("decrease"), the
+features (angle and distance to the object and the goal), the model kinds (polynomial up to
+degree 10, RBF with smoothing 0.001); everything else is our choice and says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from swarm.params import check_fields, from_plain, param, to_plain
+
+FEATURES = ("angle", "distance")
+CONTROLS = ("decrease", "increase", "keep")
+MODEL_KINDS = ("poly", "rbf")
+
+
+@dataclass(frozen=True)
+class SkillConfig:
+    """The skill layer of one robot (§6); defaults from §7.3 where the thesis has one."""
+
+    features: tuple[str, ...] = param(FEATURES, choices=FEATURES)
+    """Perceptual features ID_p of every object in I_a (§6.1.3, Eq. 7.6)."""
+    controls: tuple[str, ...] = param(("decrease",), choices=CONTROLS)
+    """Control functions of the skill language (§6.3; §7.3: only "decrease", Eq. 7.5)."""
+    max_errors: int = param(2, lo=1, hi=4, integer=True)
+    """Largest number of error functions in a generated skill (Def. 6.4; ours)."""
+    interest_window: int = param(20, lo=2, hi=10_000, integer=True)
+    """n of the interestingness condition, Eq. 6.6 (ours)."""
+    interest_ratio: float = param(4.0, lo=1.0)
+    """How many times the variance must grow to count as "much smaller before" in Eq. 6.6 (ours)."""
+    reliable_after: int = param(3, lo=1, hi=1000, integer=True)
+    """Consecutive successes after which a skill is reliable and notified (§6.2.1.3; ours)."""
+    max_attempts: int = param(30, lo=1, hi=100_000, integer=True)
+    """Training attempts after which an unreliable skill is given up (ours: exploration must end)."""
+    tolerance: float = param(0.05, lo=0.0, hi=0.2)
+    """Fraction of a feature's observed range by which C_s and C_a move inward (§6.2; ours)."""
+    skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
+    """Simulated seconds after which a running skill fails (ours)."""
+    hold_seconds: float = param(1.0, lo=0.0, hi=600.0)
+    """A requested skill whose goal holds already when it starts reports success after this long (ours)."""
+    babble_seconds: float = param(120.0, lo=0.0, hi=36_000.0)
+    """Pure motor babbling (random commands) at the start of exploration, seconds (ours)."""
+    babble_hold: float = param(1.0, lo=0.05, hi=60.0)
+    """How long one random babbling command is held, seconds (ours)."""
+    rest_seconds: float = param(2.0, lo=0.0, hi=600.0)
+    """Babbling between two training attempts, so they start from different states (ours)."""
+    train_noise: float = param(0.2, lo=0.0, hi=1.0)
+    """Std of the Gaussian noise added to the commands while a skill is trained (ours)."""
+    exploration_limit: float = param(1800.0, lo=1.0, hi=1e7)
+    """Simulated seconds after which the strategy ends exploration if one skill is reliable (ours)."""
+    kinds: tuple[str, ...] = param(MODEL_KINDS, choices=MODEL_KINDS)
+    """Regression models of the model manager (§7.3: polynomials and RBF)."""
+    score_window: int = param(50, lo=1, hi=100_000, integer=True)
+    """n of the model score, Eq. 6.8 (ours)."""
+    max_degree: int = param(10, lo=1, hi=10, integer=True)
+    """Largest polynomial degree (§7.3: ten)."""
+    rbf_smoothing: float = param(1e-3, lo=0.0)
+    """Smoothing constant rho of the RBF model (§7.3: 0.001)."""
+    max_centers: int = param(300, lo=10, hi=5000, integer=True)
+    """Most recent samples an RBF model keeps as centres (ours: bounds its cost)."""
+    grid: int = param(11, lo=2, hi=101, integer=True)
+    """Coarse grid points per actuator of the error minimizer (§6.2.3)."""
+    cobyla_maxiter: int = param(3, lo=0, hi=1000, integer=True)
+    """Cap on COBYLA's evaluations after the grids (§6.2.3); 0 = grids only."""
+    budget_ms: float = param(5.0, lo=0.1, hi=1000.0)
+    """Wall-time budget of one command in realtime mode (§6.2.3 "timeout"); unused in lockstep."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "skill")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for a checkpoint or a TOML table."""
+        return to_plain(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> SkillConfig:
+        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
+        return from_plain(cls, data, "skill")

@@ -1,0 +1,296 @@
+"""The skill layer (§6.1): exploration by motor babbling, exploitation of requested skills.
+
+One `SkillLayer` per robot joins the skill manager (which skills, how interesting, how reliable),
+the model manager (how the features respond to the motors) and the error minimizer (which motor
+vector makes the expected next error smallest). Every control tick the robot hands in the
+factored perception I_a (§6.1.3) and its time; `perceive` updates the models with the
+experience (S(t-1), M(t-1), S(t)) of §6.2.2.2, the interestingness ranking (Eq. 6.6) and the
+extremal values that calibrate C_s and C_a (§6.2). Then, depending on the mode:
+
+- exploration (§6.1.1, Fig. 6.2): `explore` returns the motor vector. First pure motor babbling
+  (random commands held for `babble_hold` s during `babble_seconds`), then training: the
+  highest-ranked skill that is not yet reliable is bound to one random seen object (all its
+  error functions on that object, as Example 6.3's approach) and run with the error
+  minimizer (plus Gaussian `train_noise`, so the models keep seeing varied commands) until
+  its progress function (Eq. 6.5) says success or abort, or its time limit passes;
+  `rest_seconds` of babbling separate two attempts. A skill that succeeds `reliable_after`
+  times in a row is reliable: all its allocations to the objects seen so far (Eq. 6.7)
+  become new actions, which `pop_new_actions` hands to the strategy (§6.2.1.3).
+- exploitation (§6.1.2, Fig. 6.3): the strategy `start`s one of the notified actions and
+  `execute` returns the minimizer's command each tick with the skill's status
+  ("running" / "success" / "failure"); the models keep learning all the time.
+
+When to switch is the strategy's decision (§5.7); `exhausted()` tells it that every candidate
+skill is reliable or given up.
+
+Choices where the thesis is open:
+- A skill's C_s and C_a are calibrated when it starts, from the extremes seen until then of
+  its own objects' features.
+- Reliability belongs to the unbound skill (§6.2.1.3); it is trained on one object at a time,
+  since allocations like "angle of the base, distance of the object" have no common goal and
+  would break every streak; once reliable, all allocations of Eq. 6.7 are notified.
+- A requested skill whose goal already holds at its start (W <= C_s) does not report success
+  at once but after holding it for `hold_seconds`: otherwise the strategy re-decides every
+  tick and its interactions last 0.1 s (measured: 20,000 interactions in 2,000 s).
+- A skill whose target features are not perceived (or whose models are not fitted yet) keeps
+  the last command; only its time limit ends it.
+- A training attempt that would end at once (W <= C_s or W >= C_a at the start) is not made.
+- In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
+  a run is reproducible; the robot may pass a `deadline` in realtime mode.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from swarm.skill.config import SkillConfig
+from swarm.skill.functions import BoundSkill, Extremes, Percept, Skill, status, thresholds
+from swarm.skill.manager import ManagerParams, SkillManager
+from swarm.skill.minimizer import ErrorMinimizer, MinimizerParams
+from swarm.skill.models import ModelManager, ModelParams
+
+EXPLORATION, EXPLOITATION = "exploration", "exploitation"
+RUNNING, SUCCESS, FAILURE = "running", "success", "failure"
+FORMAT_VERSION = 1
+
+
+def by_object(percept: Percept) -> dict[str, dict[str, float]]:
+    """I_a regrouped as object -> {feature: value} (the model manager's view)."""
+    out: dict[str, dict[str, float]] = {}
+    for (obj, feature), v in percept.items():
+        out.setdefault(obj, {})[feature] = float(v)
+    return out
+
+
+class _Run:
+    """One execution of a bound skill: its reference perception, thresholds and start time."""
+
+    def __init__(self, action: BoundSkill, ref: Percept, t0: float, c_s: float, c_a: float,
+                 hold: float = 0.0) -> None:
+        self.action, self.ref, self.t0, self.c_s, self.c_a = action, dict(ref), float(t0), c_s, c_a
+        known = all(k in ref for k in action.keys)
+        self.hold = hold if known and action.W(ref, ref) <= c_s else 0.0
+
+    def status(self, percept: Percept, t: float, time_limit: float) -> str:
+        if all(k in percept for k in self.action.keys):
+            s = status(self.action.W(self.ref, percept), self.c_s, self.c_a)
+            if s == FAILURE or (s == SUCCESS and t - self.t0 >= self.hold):
+                return s
+        return FAILURE if t - self.t0 > time_limit else RUNNING
+
+
+class SkillLayer:
+    """§6: skills learned by motor babbling and executed by error minimization."""
+
+    def __init__(self, config: SkillConfig | None = None, n_actuators: int = 2) -> None:
+        self.config = c = config or SkillConfig()
+        self.n_actuators = int(n_actuators)
+        self.manager = SkillManager(ManagerParams(
+            features=c.features, controls=c.controls, max_errors=c.max_errors,
+            interest_window=c.interest_window, interest_ratio=c.interest_ratio,
+            reliable_after=c.reliable_after, max_attempts=c.max_attempts))
+        self.models = ModelManager(ModelParams(
+            kinds=c.kinds, score_window=c.score_window, max_degree=c.max_degree,
+            rbf_smoothing=c.rbf_smoothing, max_centers=c.max_centers))
+        self.minimizer = ErrorMinimizer(MinimizerParams(
+            bounds=((-1.0, 1.0),) * self.n_actuators, grid=c.grid, cobyla_maxiter=c.cobyla_maxiter))
+        self.extremes = Extremes()
+        self.mode = EXPLORATION
+        self.actions: list[BoundSkill] = []
+        self._new: list[BoundSkill] = []
+        self.objects_seen: list[str] = []
+        self._prev: Percept | None = None
+        self._motor = np.zeros(self.n_actuators)
+        self._t_start: float | None = None
+        self._hold_until = -np.inf
+        self._rest_until = -np.inf
+        self._training: _Run | None = None
+        self._running: _Run | None = None
+        self.attempts = 0
+        self.successes = 0
+
+    # -- every tick -----------------------------------------------------------------------------
+    def perceive(self, percept: Percept, t: float) -> None:
+        """Learn from the last tick: models (§6.2.2.2), ranking (Eq. 6.6), extremes (§6.2)."""
+        if self._t_start is None:
+            self._t_start = float(t)
+        if self._prev is not None:
+            self.models.observe(by_object(self._prev), self._motor, by_object(percept))
+        self.manager.observe(percept)
+        self.extremes.update(percept)
+        for obj in sorted({o for o, _ in percept}):
+            if obj not in self.objects_seen:
+                self.objects_seen.append(obj)
+        self._prev = dict(percept)
+
+    def _set(self, motor: np.ndarray) -> np.ndarray:
+        self._motor = np.clip(np.asarray(motor, dtype=float), -1.0, 1.0)
+        return self._motor.copy()
+
+    def command(self, action: BoundSkill, run: _Run, percept: Percept,
+                deadline: Callable[[], bool] | None = None) -> np.ndarray | None:
+        """M(t) of Eq. 6.13 for `action` at `percept`, or None if it cannot be predicted yet."""
+        if not all(k in percept for k in action.keys):
+            return None
+        feats = by_object(percept)
+        predictors = {}
+        for obj, feature in action.keys:
+            model = self.models.best(feature)
+            if model is None or any(i not in feats[obj] for i in model.inputs):
+                return None
+            predictors[(obj, feature)] = model
+
+        def expected_error(m: np.ndarray) -> np.ndarray:
+            pred = {key: model.predict(feats[key[0]], m) for key, model in predictors.items()}
+            return action.W_predicted(run.ref, pred)
+
+        return self.minimizer.minimize(expected_error, deadline=deadline, start=self._motor).motor
+
+    # -- exploration (§6.1.1) -------------------------------------------------------------------
+    def explore(self, percept: Percept, t: float, rng: np.random.Generator) -> np.ndarray:
+        """The motor vector of one exploration tick: babbling, or training the top-ranked skill."""
+        c = self.config
+        babbling = self.explored_for(t) < c.babble_seconds or t < self._rest_until
+        if self._training is None and not babbling:
+            self._training = self._begin_training(percept, t, rng)
+        if self._training is None:
+            if t >= self._hold_until:
+                self._hold_until = t + c.babble_hold
+                return self._set(rng.uniform(-1.0, 1.0, self.n_actuators))
+            return self._set(self._motor)
+        run = self._training
+        outcome = run.status(percept, t, c.skill_time_limit)
+        if outcome != RUNNING:
+            self._end_training(run, outcome == SUCCESS, t)
+            return self._set(rng.uniform(-1.0, 1.0, self.n_actuators))
+        m = self.command(run.action, run, percept)
+        if m is None:
+            return self._set(self._motor)
+        return self._set(m + rng.normal(0.0, c.train_noise, self.n_actuators))
+
+    def _begin_training(self, percept: Percept, t: float, rng: np.random.Generator) -> _Run | None:
+        skill = self.manager.next_to_train()
+        if skill is None:
+            return None
+        visible = sorted({o for o, _ in percept})
+        options = [a for a in self.manager.bind(skill, visible) if len(set(a.objects)) == 1]
+        if not options:
+            return None
+        action = options[int(rng.integers(len(options)))]
+        run = self._run(action, percept, t)
+        if run is None or not run.c_s < action.W(percept, percept) < run.c_a:
+            self._rest_until = t + self.config.rest_seconds
+            return None
+        return run
+
+    def _end_training(self, run: _Run, success: bool, t: float) -> None:
+        self.attempts += 1
+        self.successes += bool(success)
+        if self.manager.record(run.action.skill, success):
+            for action in self.manager.bind(run.action.skill, self.objects_seen):
+                if action not in self.actions:
+                    self.actions.append(action)
+                    self._new.append(action)
+        self._training = None
+        self._rest_until = t + self.config.rest_seconds
+
+    def _run(self, action: BoundSkill, percept: Percept, t: float) -> _Run | None:
+        try:
+            c_s, c_a = thresholds(action, self.extremes, self.config.tolerance)
+        except ValueError:
+            return None  # a feature's range is not known yet
+        return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds)
+
+    def pop_new_actions(self) -> list[BoundSkill]:
+        """Actions notified since the last call (§6.2.1.3); their index is their place in `actions`."""
+        new, self._new = self._new, []
+        return new
+
+    def exhausted(self) -> bool:
+        """Every candidate skill is reliable or given up: exploration has nothing left to learn."""
+        return self.manager.exhausted()
+
+    def explored_for(self, t: float) -> float:
+        """Seconds since the first perception."""
+        return 0.0 if self._t_start is None else float(t) - self._t_start
+
+    def exploit(self) -> None:
+        """The strategy takes control (§5.7): from now on it requests the skills."""
+        self.mode = EXPLOITATION
+        self._training = None
+
+    # -- exploitation (§6.1.2) ------------------------------------------------------------------
+    def start(self, action: int, percept: Percept, t: float) -> None:
+        """Begin action `action` (an index into `actions`) from this perception."""
+        if not 0 <= action < len(self.actions):
+            raise IndexError(f"action {action} is not one of the {len(self.actions)} notified skills")
+        bound = self.actions[action]
+        self._running = self._run(bound, percept, t) or _Run(bound, percept, t, 0.0, np.inf)
+
+    def execute(self, percept: Percept, t: float,
+                deadline: Callable[[], bool] | None = None) -> tuple[np.ndarray, str]:
+        """(M(t), status) of the running action for this tick (§6.2.3, Eq. 6.5)."""
+        run = self._running
+        if run is None:
+            raise RuntimeError("execute() before start()")
+        outcome = run.status(percept, t, self.config.skill_time_limit)
+        if outcome != RUNNING:  # the run stays: asked again, it answers again (as a manual skill)
+            return self._set(np.zeros(self.n_actuators)), outcome
+        m = self.command(run.action, run, percept, deadline)
+        return self._set(self._motor if m is None else m), RUNNING
+
+    # -- telemetry and checkpoints ----------------------------------------------------------------
+    def status(self) -> dict[str, float]:
+        """Numbers for the robot status: mode, skills, and per predicted feature the kind of the
+        best model (1 = RBF, 0 = polynomial, -1 = none yet), its degree and its score (Eq. 6.8)."""
+        out = {
+            "exploring": float(self.mode == EXPLORATION),
+            "skills_reliable": float(len(self.manager.reliable)),
+            "actions": float(len(self.actions)), "skill_attempts": float(self.attempts),
+            "skill_successes": float(self.successes),
+        }
+        for target in self.config.features:
+            best = self.models.best(target)
+            out[f"model_{target}_rbf"] = -1.0 if best is None else float(best.kind == "rbf")
+            out[f"model_{target}_score"] = 0.0 if best is None else float(best.score())
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """Everything learned, as plain JSON-able data."""
+        return {
+            "version": FORMAT_VERSION, "mode": self.mode, "config": self.config.to_dict(),
+            "manager": self.manager.to_dict(), "models": self.models.to_dict(),
+            "extremes": self.extremes.to_dict(), "objects_seen": list(self.objects_seen),
+            "actions": [_action_to_dict(a) for a in self.actions],
+            "attempts": self.attempts, "successes": self.successes,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], n_actuators: int = 2) -> SkillLayer:
+        """The layer of `to_dict` (a restarted robot continues from it)."""
+        if data.get("version") != FORMAT_VERSION:
+            raise ValueError(f"skill checkpoint version {data.get('version')!r}; expected {FORMAT_VERSION}")
+        layer = cls(SkillConfig.from_dict(data["config"]), n_actuators)
+        layer.mode = data["mode"]
+        layer.manager = SkillManager.from_dict(data["manager"])
+        layer.models = ModelManager.from_dict(data["models"])
+        layer.extremes = Extremes.from_dict(data["extremes"])
+        layer.objects_seen = list(data["objects_seen"])
+        layer.actions = [_action_from_dict(a) for a in data["actions"]]
+        layer.attempts, layer.successes = int(data["attempts"]), int(data["successes"])
+        return layer
+
+
+def _action_to_dict(a: BoundSkill) -> dict[str, Any]:
+    return {"errors": [[e.feature, e.control, e.delta] for e in a.skill.errors],
+            "objects": list(a.objects)}
+
+
+def _action_from_dict(d: dict[str, Any]) -> BoundSkill:
+    from swarm.skill.functions import ErrorFunction
+
+    skill = Skill(tuple(ErrorFunction(f, c, float(delta)) for f, c, delta in d["errors"]))
+    return BoundSkill(skill, tuple(d["objects"]))

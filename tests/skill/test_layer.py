@@ -1,0 +1,98 @@
+"""The skill layer on the pure differential-drive test bed: motor babbling learns to approach.
+
+§6.1.1: in exploration mode the skill layer babbles, its models learn how angle and distance
+respond to the motors, it trains the highest-ranked skills with the error minimizer and reports
+those that succeed `reliable_after` times in a row. On the kinematic robot of
+`swarm.skill.diffdrive` it must find "decrease angle" and "decrease distance" (§7.3's skills)
+reliable, and then execute a notified action to success in exploitation mode.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from swarm.skill.config import SkillConfig
+from swarm.skill.diffdrive import DiffDrive
+from swarm.skill.layer import EXPLOITATION, RUNNING, SUCCESS, SkillLayer
+
+CONFIG = SkillConfig(babble_seconds=40.0, skill_time_limit=20.0, max_attempts=25)
+
+
+def babble(seed: int, seconds: float = 900.0, config: SkillConfig = CONFIG):
+    rng = np.random.default_rng(seed)
+    robot = DiffDrive()
+    percept = robot.reset(rng)
+    layer = SkillLayer(config)
+    t, dt = 0.0, robot.params.dt
+    while t < seconds and not layer.exhausted():
+        layer.perceive(percept, t)
+        motor = layer.explore(percept, t, rng)
+        percept = robot.step(motor)
+        t += dt
+    return layer, robot, t
+
+
+def test_motor_babbling_learns_to_decrease_angle_and_distance():
+    layer, _, t = babble(seed=1)
+    names = [s.name for s in layer.manager.reliable]
+    print(f"after {t:.0f} s: reliable {names}; {layer.attempts} attempts, {layer.successes} successes;"
+          f" given up {[s.name for s in layer.manager.given_up]}; actions {[a.name for a in layer.actions]}")
+    assert "decrease angle" in names
+    assert "decrease distance" in names
+    assert layer.actions, "reliable skills become actions of the strategy (Eq. 6.7)"
+    # Eq. 6.7: each reliable single-feature skill is bound to both objects of the test bed
+    bound = {a.name for a in layer.actions}
+    assert any("object" in n for n in bound) and any("yellow" in n for n in bound)
+
+
+def run_action(layer: SkillLayer, robot: DiffDrive, name: str, trials: int, t: float,
+               rng: np.random.Generator) -> tuple[int, float]:
+    """Successes of the notified action `name` from `trials` random starts (exploitation)."""
+    index = next(i for i, a in enumerate(layer.actions) if a.name == name)
+    done = 0
+    for _ in range(trials):
+        percept = robot.reset(rng)
+        layer.perceive(percept, t)
+        layer.start(index, percept, t)
+        outcome = RUNNING
+        while outcome == RUNNING:
+            motor, outcome = layer.execute(percept, t)
+            percept = robot.step(motor)
+            t += robot.params.dt
+            layer.perceive(percept, t)
+        done += outcome == SUCCESS
+    return done, t
+
+
+def test_notified_actions_reach_their_goal_in_exploitation_mode():
+    """Example 6.3's approach (decrease angle and distance of the object) and turning towards
+    it work from random starts. "decrease distance" alone is one-step greedy (Eq. 6.13): with
+    the object to the side no command shortens the distance in one tick and the robot circles
+    (the effect §7.4 discusses for Fig. 7.5); we measured it at 3-5 of 20, and only print it."""
+    layer, robot, t = babble(seed=2)
+    layer.exploit()
+    assert layer.mode == EXPLOITATION
+    rng = np.random.default_rng(5)
+    results = {}
+    for name in ("decrease angle(object) + decrease distance(object)", "decrease angle(object)",
+                 "decrease distance(object)"):
+        results[name], t = run_action(layer, robot, name, 10, t, rng)
+    print(f"successes of 10 random starts: {results}")
+    assert results["decrease angle(object) + decrease distance(object)"] >= 8
+    assert results["decrease angle(object)"] >= 8
+
+
+def test_babbling_is_reproducible():
+    a, _, _ = babble(seed=3, seconds=120.0)
+    b, _, _ = babble(seed=3, seconds=120.0)
+    assert a.attempts == b.attempts and a.successes == b.successes
+    assert [s.name for s in a.manager.reliable] == [s.name for s in b.manager.reliable]
+    assert a.to_dict()["models"] == b.to_dict()["models"]
+
+
+def test_checkpoint_round_trip_keeps_what_was_learned():
+    layer, _, _ = babble(seed=4, seconds=200.0)
+    again = SkillLayer.from_dict(layer.to_dict())
+    assert [a.name for a in again.actions] == [a.name for a in layer.actions]
+    assert [s.name for s in again.manager.reliable] == [s.name for s in layer.manager.reliable]
+    assert again.status()["actions"] == layer.status()["actions"]

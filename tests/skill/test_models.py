@@ -1,0 +1,299 @@
+"""Prediction models and model manager (§6.2.2, Def. 6.6, Eq. 6.8; models of §7.3)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from swarm.errors import ConfigError
+from swarm.skill.models import (
+    ModelError,
+    ModelManager,
+    ModelParams,
+    PolynomialModel,
+    PredictionModel,
+    RBFModel,
+    wrap,
+)
+
+
+def _relative(distance: np.ndarray, angle: np.ndarray, motor: np.ndarray,
+              dt: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """Next (distance, angle) of a static object seen by a differential-drive robot that drives
+    at 0.5 v m/s and turns at 2 w rad/s for dt (translate, then rotate): a smooth nonlinear
+    relation of 4 inputs, with the angle wrapped into (-pi, pi]."""
+    v, w = motor[..., 0], motor[..., 1]
+    px, py = distance * np.cos(angle) - 0.5 * v * dt, distance * np.sin(angle)
+    turn = -2.0 * w * dt
+    qx, qy = np.cos(turn) * px - np.sin(turn) * py, np.sin(turn) * px + np.cos(turn) * py
+    return np.hypot(qx, qy), wrap(np.arctan2(qy, qx))
+
+
+def _transition(rng: np.random.Generator, objects: tuple[str, ...] = ("object", "yellow")):
+    """One experience (S(t-1), M(t-1), S(t)) with objects at random relative positions."""
+    motor = rng.uniform(-1.0, 1.0, 2)
+    prev, current = {}, {}
+    for o in objects:
+        d, a = rng.uniform(0.3, 3.0), rng.uniform(-math.pi, math.pi)
+        d2, a2 = _relative(np.array(d), np.array(a), motor)
+        prev[o] = {"angle": float(a), "distance": float(d)}
+        current[o] = {"angle": float(a2), "distance": float(d2)}
+    return prev, motor, current
+
+
+# --- polynomial, Eq. 7.7 ----------------------------------------------------------------------
+
+def test_polynomial_early_stopping_finds_the_degree():
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-2.0, 2.0, (200, 1))
+    noise = rng.normal(0.0, 0.05, 200)
+    cubic = PolynomialModel().fit(x, 1 + 2 * x[:, 0] - 3 * x[:, 0] ** 2 + x[:, 0] ** 3 + noise)
+    linear = PolynomialModel().fit(x, 1 + 2 * x[:, 0] + noise)
+    assert (cubic.degree, linear.degree) == (3, 1)
+    assert cubic.predict(np.array([[1.5]]))[0] == pytest.approx(1 + 3 - 6.75 + 3.375, abs=0.05)
+
+
+def test_patience_looks_past_a_degree_without_gain():
+    """An odd relation gains nothing from degree 2; patience 1 stops there, patience 2 goes on."""
+    rng = np.random.default_rng(1)
+    x = rng.uniform(-2.0, 2.0, (200, 1))
+    y = np.sin(2 * x[:, 0]) + rng.normal(0.0, 0.01, 200)
+    assert PolynomialModel(patience=1).fit(x, y).degree == 1
+    assert PolynomialModel(patience=2).fit(x, y).degree >= 5
+
+
+def test_polynomial_skips_underdetermined_degrees():
+    """20 samples, 3 inputs: 16 train; degree 2 has C(5, 2) = 10 > 0.5 * 16 terms."""
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1.0, 1.0, (20, 3))
+    model = PolynomialModel().fit(X, X[:, 0] ** 2 + X[:, 1] * X[:, 2])
+    assert list(model.validation_mse) == [1] and model.degree == 1
+
+
+def test_polynomial_copes_with_a_constant_input():
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(-1.0, 1.0, 100), np.zeros(100)])
+    model = PolynomialModel().fit(X, X[:, 0] ** 2)
+    assert model.degree == 2
+    assert model.predict(np.array([[0.5, 0.0]]))[0] == pytest.approx(0.25, abs=1e-6)
+
+
+# --- RBF, Eq. 7.8 -----------------------------------------------------------------------------
+
+def test_rbf_fits_a_smooth_function():
+    """sin(x0) cos(x1) on [-2, 2]^2 from 300 samples: held-out RMSE < 0.02 (measured ~0.007)."""
+    rng = np.random.default_rng(4)
+    X, Xt = rng.uniform(-2.0, 2.0, (300, 2)), rng.uniform(-2.0, 2.0, (500, 2))
+    model = RBFModel().fit(X, np.sin(X[:, 0]) * np.cos(X[:, 1]))
+    rmse = np.sqrt(np.mean((model.predict(Xt) - np.sin(Xt[:, 0]) * np.cos(Xt[:, 1])) ** 2))
+    assert rmse < 0.02
+    assert model.smoothing_used == 1e-3
+
+
+def test_rbf_epsilon_is_the_old_rbf_node_distance():
+    """eps = 1 / ((1/N)^(1/dim)) on unit-range inputs; a constant dimension does not count."""
+    rng = np.random.default_rng(5)
+    X = np.column_stack([rng.uniform(0.0, 5.0, (100, 2)), np.full(100, 7.0)])
+    model = RBFModel().fit(X, X[:, 0])
+    assert model.epsilon == pytest.approx(100 ** 0.5)
+    assert model.predict(np.array([[2.0, 3.0, 7.0]]))[0] == pytest.approx(2.0, abs=0.02)
+
+
+def test_rbf_keeps_the_most_recent_centres():
+    X = np.tile(np.linspace(0.0, 1.0, 50)[:, None], (2, 1))
+    y = np.r_[np.ones(50), -np.ones(50)]  # the world changed half-way
+    model = RBFModel(max_centers=50).fit(X, y)
+    assert model.centers == 50
+    assert np.allclose(model.predict(X[:5]), -1.0, atol=0.01)
+
+
+def test_rbf_survives_duplicate_and_degenerate_inputs():
+    X = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0], [1.0, 0.0]])
+    y = np.array([1.0, 2.0, 2.0, 3.0])
+    exact = RBFModel(smoothing=0.0).fit(X, y)  # singular: smoothing is raised
+    assert exact.smoothing_used is not None and exact.smoothing_used > 0.0
+    assert exact.predict(X[:1])[0] == pytest.approx(1.5, abs=0.05)
+    assert np.isfinite(RBFModel().fit(X, y).predict(X)).all()
+    same = RBFModel().fit(np.ones((20, 3)), np.full(20, 4.0))  # all centres coincide
+    assert same.predict(np.zeros((3, 3))).tolist() == [4.0, 4.0, 4.0]
+
+
+# --- prediction model, Def. 6.6 and Eq. 6.8 ----------------------------------------------------
+
+def _linear_model(**overrides) -> PredictionModel:
+    """distance' = distance + 0.1 m0, fitted exactly on min_samples samples; no refits."""
+    params = ModelParams(**{"min_samples": 20, "refit_every": 10_000, **overrides})
+    model = PredictionModel("distance", ("distance",), (0,), "poly", params)
+    d = np.linspace(0.5, 2.5, 20)
+    m = np.tile([-1.0, -0.5, 0.0, 0.5, 1.0], 4)  # not collinear with d
+    model.experience(np.column_stack([d, m]), d + 0.1 * m, d)
+    assert model.fitted
+    return model
+
+
+def test_score_is_n_over_the_squared_errors_of_the_last_n():
+    model = _linear_model(score_window=3)
+    assert model.score() == 0.0  # nothing scored yet
+    errors = [0.1, -0.2, 0.3, 0.05, -0.4]
+    d, m = np.full(5, 1.0), np.full(5, 0.5)
+    model.experience(np.column_stack([d, m]), d + 0.05 + np.array(errors), d)
+    assert model.score() == pytest.approx(3 / (0.3**2 + 0.05**2 + 0.4**2))  # Eq. 6.8, n = 3
+
+
+def test_score_floor_keeps_a_perfect_model_finite():
+    model = _linear_model()
+    model.experience(np.array([[1.0, 0.5]]), np.array([1.05]), np.array([1.0]))
+    assert model.score() == pytest.approx(1 / 1e-12, rel=1e-3)
+
+
+def test_interest_signals_decide_what_is_learned():
+    model = _linear_model()
+    d, m = np.full(4, 1.0), np.full(4, 0.5)
+    model.experience(np.column_stack([d, m]), d + 0.05 + np.array([0.01, -0.01, 0.01, -0.01]), d)
+    assert len(model.y) == 20  # errors at the mean: no surprise, right sign: no mistake
+    one = np.array([1.0])
+
+    def learns(motor: float, real_next: float) -> int:
+        return model.experience(np.array([[1.0, motor]]), np.array([real_next]), one)
+
+    assert learns(0.5, 1.055) == 0  # neither: error 0.005, change +0.055 predicted +0.05
+    assert learns(0.1, 0.995) == 1  # mistake: predicted +0.01, real -0.005, error 0.015 < 2 x mean
+    assert learns(0.5, 1.10) == 1  # surprise: error 0.05 > 2 x mean ~0.01, sign right
+    assert len(model.y) == 22
+
+
+def test_unfitted_model_takes_every_experience():
+    model = PredictionModel("distance", ("distance",), (0,), "rbf", ModelParams(min_samples=5))
+    for k in range(4):
+        assert model.experience(np.array([[1.0 + k, 0.0]]), np.array([1.0 + k]), np.array([1.0 + k])) == 1
+    assert not model.fitted and model.score() == 0.0
+    with pytest.raises(ModelError):
+        model.predict({"distance": 1.0}, np.zeros((1, 1)))
+    model.experience(np.array([[5.0, 0.0]]), np.array([5.0]), np.array([5.0]))
+    assert model.fitted
+
+
+def test_prediction_is_vectorised_over_candidates():
+    model = PredictionModel("distance", ("distance", "angle"), (1,), "poly", ModelParams())
+    rng = np.random.default_rng(6)
+    X = rng.uniform(-1.0, 1.0, (60, 3))
+    model.experience(X, X[:, 0] - 0.1 * X[:, 2] + 0.05 * X[:, 1] ** 2, X[:, 0])
+    motor = rng.uniform(-1.0, 1.0, (200, 2))  # full motor vectors; the model uses column 1
+    out = model.predict({"distance": 0.4, "angle": -0.3}, motor)
+    assert out.shape == (200,)
+    assert np.allclose(out, 0.4 - 0.1 * motor[:, 1] + 0.05 * 0.09, atol=1e-6)
+    row = model.predict({"distance": 0.4, "angle": -0.3}, motor[7])
+    assert row.shape == (1,) and row[0] == pytest.approx(out[7])
+
+
+def test_angle_is_learned_across_the_wrap():
+    """angle' = wrap(angle + 0.2 m0): training unwraps, prediction wraps back, scores see no 2 pi."""
+    model = PredictionModel("angle", ("angle",), (0,), "poly", ModelParams(min_samples=40))
+    rng = np.random.default_rng(7)
+    a, m = rng.uniform(-math.pi, math.pi, 40), rng.uniform(-1.0, 1.0, 40)
+    model.experience(np.column_stack([a, m]), wrap(a + 0.2 * m), a)
+    assert model.degree == 1
+    assert model.predict({"angle": 3.1}, np.array([[1.0]]))[0] == pytest.approx(3.3 - 2 * math.pi, abs=1e-6)
+    model.experience(np.array([[3.1, 1.0], [-3.1, -1.0]]), wrap(np.array([3.3, -3.3])), np.array([3.1, -3.1]))
+    assert max(model.errors) < 1e-6
+
+
+# --- model manager, §6.2.2 --------------------------------------------------------------------
+
+def test_models_are_generated_per_new_feature():
+    manager = ModelManager()
+    manager.observe(*_transition(np.random.default_rng(8)))
+    assert manager.targets == ("angle", "distance")
+    got = {(m.inputs, m.kind) for m in manager.models("angle")}
+    assert got == {(("angle",), "poly"), (("angle",), "rbf"),
+                   (("angle", "distance"), "poly"), (("angle", "distance"), "rbf")}
+    assert {m.inputs for m in manager.models("distance")} == {("distance",), ("distance", "angle")}
+    assert all(m.actuators == (0, 1) and len(m.y) == 2 for m in manager.models("distance"))
+    assert manager.best("angle") is None and manager.status()["angle"]["kind"] is None
+    with pytest.raises(ModelError):
+        manager.observe({}, [0.0, 0.0, 0.0], {})
+
+
+def test_at_most_max_refits_models_are_fitted_per_observe():
+    manager = ModelManager(ModelParams(min_samples=2))
+    rng = np.random.default_rng(9)
+    manager.observe(*_transition(rng))  # 2 objects: every model has its 2 samples
+    fitted = [m.fitted for t in manager.targets for m in manager.models(t)]
+    assert sum(fitted) == 1
+    for _ in range(7):
+        manager.observe(*_transition(rng))
+    assert all(m.fitted for t in manager.targets for m in manager.models(t))
+
+
+def _held_out_rmse(model: PredictionModel, rng: np.random.Generator) -> float:
+    d, a = rng.uniform(0.3, 3.0, 500), rng.uniform(-math.pi, math.pi, 500)
+    motor = rng.uniform(-1.0, 1.0, (500, 2))
+    d2, a2 = _relative(d, a, motor)
+    want = {"distance": d2, "angle": a2}[model.target]
+    err = model.predict({"distance": d, "angle": a}, motor) - want
+    return float(np.sqrt(np.mean(wrap(err) ** 2)))
+
+
+def test_the_best_scoring_model_is_chosen_and_improves_with_data():
+    """Eq. 6.11: the model used is the one with the highest score (Eq. 6.8), and it predicts
+    held-out transitions better with more data.
+
+    §7.4 reports the polynomial chosen first and the RBF later. With the models learning the
+    change of the feature (models.py) we measured, over 5 seeds of this data: at 30 steps the
+    polynomial is best for the angle in 3 of 5 seeds and the RBF for the distance in 5 of 5; at
+    300 and 600 steps the RBF is best for both in every seed; at 1,500 steps the polynomial is
+    best for the distance (held-out RMSE 0.0006 m against 0.002) and the RBF for the angle. So
+    the thesis' order is not what we see; the test asserts only what Eq. 6.8/6.11 promise."""
+    rng, test_rng = np.random.default_rng(10), np.random.default_rng(11)
+    manager = ModelManager()
+    for _ in range(30):
+        manager.observe(*_transition(rng))
+    early = {t: manager.best(t) for t in ("angle", "distance")}
+    early_rmse = {t: _held_out_rmse(m, test_rng) for t, m in early.items()}
+    for _ in range(570):
+        manager.observe(*_transition(rng))
+    for t in early:
+        late = manager.best(t)
+        assert late.score() == max(m.score() for m in manager.models(t) if m.fitted)
+        assert _held_out_rmse(late, test_rng) < 0.8 * early_rmse[t]
+        status = manager.status()[t]
+        assert (status["kind"], status["degree"], status["score"]) == (late.kind, late.degree, late.score())
+
+
+def test_checkpoint_round_trip_predicts_the_same():
+    rng = np.random.default_rng(12)
+    manager = ModelManager()
+    for _ in range(60):
+        manager.observe(*_transition(rng))
+    restored = ModelManager.from_dict(json.loads(json.dumps(manager.to_dict())))
+    assert restored.status() == manager.status()
+    motor = rng.uniform(-1.0, 1.0, (200, 2))
+    features = {"angle": 0.3, "distance": 1.2}
+    for t in manager.targets:
+        for a, b in zip(manager.models(t), restored.models(t)):
+            assert a.fitted == b.fitted and list(a.y) == list(b.y)
+            if a.fitted:
+                assert np.allclose(a.predict(features, motor), b.predict(features, motor), atol=1e-12)
+    step = _transition(rng)
+    manager.observe(*step)
+    restored.observe(*step)
+    assert restored.status() == manager.status()
+
+
+def test_checkpoint_errors_are_typed():
+    data = ModelManager().to_dict()
+    with pytest.raises(ModelError):
+        ModelManager.from_dict({**data, "version": 99})
+    with pytest.raises(ModelError):
+        ModelManager.from_dict({**data, "models": [{"target": "angle"}]})
+
+
+def test_params_are_validated_with_the_key_named():
+    with pytest.raises(ConfigError, match="skill.score_window"):
+        ModelParams(score_window=0)
+    with pytest.raises(ConfigError, match="skill.kinds"):
+        ModelParams(kinds=("spline",))
+    assert ModelParams.from_dict(ModelParams().to_dict()) == ModelParams()
