@@ -212,6 +212,12 @@ def build(out: Path) -> dict:
         elif m == "base_share":
             colours = {b.id: b.colour for c in conds.values() for b in c["scenario"].world.bases}
             made.append((m, plots.base_shares(plot_dir / "base_share.png", shares, colours)))
+        elif m == "skill_map":
+            drawn = _skill_map(out, conds, plot_dir / "skill_map.png")
+            if drawn:
+                made.append((m, drawn))
+            else:
+                missing_data.append(m)
     summary["plots"] = {m: str(p.relative_to(out)) for m, p in made}
     summary["plots_without_data"] = missing_data
     (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
@@ -229,6 +235,19 @@ def _clean(o):
     if isinstance(o, float) and not math.isfinite(o):
         return None
     return o
+
+
+def _skill_map(out: Path, conds: dict, path: Path) -> Path | None:
+    """Fig. 7.5 from the checkpoint of the first run (by condition, seed) with learned skills."""
+    from swarm.experiment.skill_map import skill_map
+
+    for cond, c in conds.items():
+        for r in sorted(c["runs"], key=lambda r: r["seed"]):
+            for knowledge in sorted((out / "runs" / cond / f"seed-{r['seed']}" / "knowledge").glob("*.json")):
+                drawn = skill_map(knowledge, path)
+                if drawn:
+                    return drawn
+    return None
 
 
 def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
@@ -287,6 +306,10 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         if th:
             lines += [f"Thesis, {th.get('figure', '')}: {th.get('text', '')}", ""]
     for metric in missing_data:
+        if metric == "skill_map":
+            lines += ["No picture of the learned skill: no run's checkpoint holds the skill "
+                      "'decrease angle(object)'.", ""]
+            continue
         lines += [f"No plot of `{metric}`: no robot of these runs published it in its status "
                   "(the scripted controller has no experience or regions).", ""]
     return "\n".join(lines)

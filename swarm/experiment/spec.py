@@ -37,7 +37,8 @@ from swarm.errors import ConfigError
 METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience",
            "regions")
 """Metrics an experiment can ask for."""
-PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions")
+PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions",
+         "skill_map")
 """Plots an experiment can ask for."""
 _EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "max_sim_seconds",
                     "compare", "metrics", "plots", "description", "max_episode_index"}

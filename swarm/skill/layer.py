@@ -149,6 +149,12 @@ class SkillLayer:
 
         return self.minimizer.minimize(expected_error, deadline=deadline, start=self._motor).motor
 
+    def plan(self, action: BoundSkill, percept: Percept) -> np.ndarray | None:
+        """M(t) that `action` started at `percept` would command there (pictures like Fig. 7.5);
+        None if it cannot be calibrated or predicted yet. Changes nothing."""
+        run = self._run(action, percept, 0.0)
+        return None if run is None else self.command(action, run, percept)
+
     # -- exploration (§6.1.1) -------------------------------------------------------------------
     def explore(self, percept: Percept, t: float, rng: np.random.Generator) -> np.ndarray:
         """The motor vector of one exploration tick: babbling, or training the top-ranked skill."""
