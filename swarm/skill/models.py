@@ -110,8 +110,8 @@ class ModelParams:
     """Most recent samples an RBF model keeps as centres (ours: bounds its cost)."""
     min_samples: int = param(15, lo=2, hi=100_000, integer=True)
     """Samples a model collects (all experiences) before it is first fitted (ours)."""
-    refit_every: int = param(10, lo=1, hi=100_000, integer=True)
-    """A fitted model is refitted after this many new training samples (ours)."""
+    refit_every: int = param(25, lo=1, hi=100_000, integer=True)
+    """Refit after this many new training samples (ours; a polynomial fit with its degree search: ~40 ms)."""
     max_refits: int = param(1, lo=1, hi=1000, integer=True)
     """The manager fits at most this many due models per `observe`; the others wait (ours: bounds
     the cost of one control tick)."""
@@ -208,13 +208,26 @@ class PolynomialModel:
                         break
         self.degree = best
         self._pipe = self._pipeline(best).fit(X, y)
+        # prediction in plain numpy from the fitted parts: sklearn's input validation costs
+        # ~0.4 ms a call, and the model manager predicts one row per model on every tick
+        scale, poly, ridge = (self._pipe.named_steps[k] for k in ("scale", "poly", "fit"))
+        self._affine = (scale.scale_, scale.min_)
+        self._powers = poly.powers_.astype(np.intp)
+        self._coef, self._intercept = ridge.coef_, float(ridge.intercept_)
         return self
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """m^poly(x) for each row of X, shape (k,)."""
         if self._pipe is None:
             raise ModelError("PolynomialModel.predict before fit")
-        return self._pipe.predict(np.asarray(X, dtype=float))
+        z = np.asarray(X, dtype=float) * self._affine[0] + self._affine[1]
+        # z_i^0 .. z_i^d by repeated products, then one gather per input dimension
+        zp = np.cumprod(np.concatenate([np.ones((*z.shape, 1)), np.repeat(z[:, :, None], self.degree, 2)],
+                                       axis=2), axis=2)
+        terms = np.ones((len(z), len(self._powers)))
+        for i in range(z.shape[1]):
+            terms *= zp[:, i, self._powers[:, i]]
+        return terms @ self._coef + self._intercept
 
 
 class RBFModel:
