@@ -15,8 +15,9 @@ them and one condition put on the last:
    scipy 1.17's COBYLA is the pure-Python PRIMA port and costs ~0.5 ms per function call
    whatever the objective (PRIMA's own bookkeeping; one call of a 300-centre RBF costs ~15 us),
    and it needs n + 2 calls before its first trust-region step, so even the smallest COBYLA run
-   costs 2-2.5 ms, more than the whole 2 ms per-tick median we allow, while 40 more grid points
-   cost one vectorised model call (~0.2 ms). The fine grid covers one coarse cell on each side
+   adds 1.5-2 ms to the grids, and one with 3 trust-region steps ~3.5 ms, against a 2 ms
+   per-tick median we allow for everything, while 40 more grid points cost one vectorised model
+   call (~0.2 ms). The fine grid covers one coarse cell on each side
    of the coarse winner, which is where a smooth minimum lies;
 3. COBYLA (the thesis' stage) from the best point so far, `rhobeg` = the fine spacing, stopped
    after `cobyla_maxiter` new evaluations or when `deadline()` turns True. Its initial simplex
@@ -26,26 +27,29 @@ them and one condition put on the last:
    third of a cell of it already. `cobyla_gain = 0` runs it every tick (the thesis),
    `cobyla_maxiter = 0` never.
 
-What the defaults buy, measured by swarm/skill/bench.py on this project's 2-core machine (two
-RBF models, 2 actuators, 600 ticks over three seeds, all variants on the same states):
+What the defaults buy, measured with the bench workload of swarm/skill/bench.py (two RBF
+models, 2 actuators; 600 ticks over seeds 0-2, every variant on the same states; CPU time per
+tick via time.process_time, as the 2-core machine was shared with other runs; wall-clock
+figures taken while it was quieter were within ~15 % of these):
 
-| variant                               | median ms | p99 ms | gap p95 | COBYLA ran |
-|---------------------------------------|-----------|--------|---------|------------|
-| coarse grid only                      | 0.44      | 0.9    | 1.75 %  | 0 %        |
-| coarse + fine grid                    | 0.67      | 1.3    | 0.82 %  | 0 %        |
-| defaults (COBYLA, cap 4, gain 0.1 %)  | ~0.9      | ~7.5   | 0.70 %  | 32 %       |
-| coarse + fine + COBYLA cap 3 always   | 4.2       | 7.6    | 0.55 %  | 100 %      |
-| thesis: coarse + COBYLA cap 10 always | 7.7       | 13.7   | 0.34 %  | 100 %      |
+| variant                                     | median ms | p99 ms | gap p95 | COBYLA ran |
+|---------------------------------------------|-----------|--------|---------|------------|
+| coarse grid only                            | 0.48      | 1.1    | 1.19 %  | 0 %        |
+| coarse + fine grid                          | 0.72      | 1.7    | 0.57 %  | 0 %        |
+| defaults: + COBYLA cap 3 if gain >= 0.1 %   | 0.73      | 7.5    | 0.54 %  | 21 %       |
+| coarse + fine + COBYLA cap 3, every tick    | 4.2       | 8.2    | 0.36 %  | 100 %      |
+| coarse + fine + COBYLA cap 10, every tick   | 9.5       | 18.4   | 0.16 %  | 100 %      |
+| thesis: coarse + COBYLA cap 10, every tick  | 8.6       | 16.6   | 0.38 %  | 100 %      |
 
-(gap: relative excess of the expected error over `unbounded`'s; every variant was within 5 % on
-every tick.) So COBYLA every tick cannot meet a 2 ms median on this machine, and the grids get
-within 1 % alone; the conditional COBYLA keeps the thesis' stage where the fine grid suggests
-there is still something to gain. For the thesis' schedule, pass fine=0, cobyla_gain=0 and a
-large cap with a deadline.
+(gap: relative excess of the expected error over the best `unbounded` found; every variant was
+within 5 % on every tick.) COBYLA on every tick cannot meet a 2 ms median here, while the two
+grids alone come within 1 %; the conditional COBYLA keeps the thesis' stage for the ticks where
+the fine grid says there is still something to gain, and its p99 is the price of one such run.
+For the thesis' own schedule pass fine=0, cobyla_gain=0 and a large cap, with a deadline.
 
 The layer reads no clock: the timeout is a `deadline` callable handed in by the robot in realtime
-mode, checked before every stage after the coarse grid and before every COBYLA evaluation (so it
-is overrun by at most one PRIMA iteration, ~0.5 ms, plus the coarse grid). With
+mode, checked before every stage after the coarse grid and at every call COBYLA makes (so it is
+overrun by at most one PRIMA iteration, ~0.5 ms, or by the coarse grid). With
 `deadline=None` the budget is the evaluation cap alone, so lockstep runs are reproducible.
 Non-finite expected errors (NaN, inf) are ignored; if every candidate is invalid, the start (or
 the box centre) is returned with stage "fallback". A command is always returned, always inside
@@ -81,7 +85,7 @@ class MinimizerParams:
     """Points per actuator of the local fine grid around the coarse winner (stage 2); 0 or 1: no stage."""
     fine_spacing: float = 1.0 / 3.0
     """Spacing of the fine grid as a fraction of the coarse spacing (7 points at 1/3: one cell each side)."""
-    cobyla_maxiter: int = 4
+    cobyla_maxiter: int = 3
     """Cap on the new evaluations COBYLA may spend (stage 3; looked-up points are free); 0: no COBYLA."""
     cobyla_gain: float = 0.001
     """Run COBYLA only if the fine grid lowered the error by at least this fraction; 0: always."""
@@ -188,7 +192,8 @@ def _cobyla(expected_error: ExpectedError, best: _Best, lo: np.ndarray, hi: np.n
     are answered from there and not counted: COBYLA starts by sampling x0 and x0 + rhobeg e_i,
     which with rhobeg = the fine spacing are fine-grid points, so the cap is spent on
     trust-region steps. The cap and the deadline are enforced in the objective, so COBYLA is
-    stopped before an evaluation, never after it.
+    stopped before an evaluation, never after it; the deadline is checked at every call, looked
+    up or not, since PRIMA's own work between calls (~0.5 ms) is most of the cost.
     """
     assert best.motor is not None
     x0 = best.motor.copy()
@@ -201,14 +206,14 @@ def _cobyla(expected_error: ExpectedError, best: _Best, lo: np.ndarray, hi: np.n
     def objective(x: np.ndarray) -> float:
         nonlocal used, by_deadline
         xc = np.clip(x, lo, hi)
+        if deadline is not None and deadline():  # also before look-ups: PRIMA's steps cost too
+            by_deadline = True
+            raise _Stop
         hit = np.flatnonzero(np.max(np.abs(pts - xc), axis=1) <= 1e-12)
         if len(hit):
             e = float(errs[hit[0]])
         else:
             if used >= cap:
-                raise _Stop
-            if deadline is not None and deadline():
-                by_deadline = True
                 raise _Stop
             used += 1
             e = float(best.offer(expected_error, xc[None, :], stage)[0])

@@ -115,9 +115,9 @@ def test_evaluations_never_exceed_grid_plus_fine_plus_cap(cap):
 def test_deadline_during_cobyla_keeps_the_best_point_seen():
     calls = []
 
-    def deadline() -> bool:  # False before the fine grid and before COBYLA, then True
+    def deadline() -> bool:  # checked before the fine grid, before COBYLA, at every COBYLA call
         calls.append(1)
-        return len(calls) > 4
+        return len(calls) > 8
 
     params = MinimizerParams(cobyla_maxiter=50, cobyla_gain=0.0)
     f = Recorder(lambda m: np.abs(m[:, 0] - 0.123) + np.abs(m[:, 1] + 0.456) ** 1.5)
