@@ -546,6 +546,8 @@ def bench_skill(
     seed: Annotated[int, typer.Option(help="Seed of the workload.")] = 0,
     budget_ms: Annotated[float | None, typer.Option(help="Wall-time budget per tick (realtime mode); "
                                                     "default: the evaluation caps only.")] = None,
+    cpu_time: Annotated[bool, typer.Option(help="Time with the process' CPU clock instead of the wall "
+                                           "clock (a busy machine inflates wall-clock tails).")] = False,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
 ) -> None:
     """Cost of one error-minimizer tick (§6.2.3) and its expected error against unbounded COBYLA."""
@@ -558,7 +560,7 @@ def bench_skill(
 
     if ticks < 1:
         raise _fail("--ticks must be at least 1")
-    r = run(seed, timer=time.perf_counter, ticks=ticks,
+    r = run(seed, timer=time.process_time if cpu_time else time.perf_counter, ticks=ticks,
             budget_s=None if budget_ms is None else budget_ms / 1e3)
     t = Table(title="error minimizer per tick (target: median <= 2 ms, p99 <= 10 ms, "
                     "expected error within 5 % of the unbounded optimum)")

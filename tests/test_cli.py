@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import socket
 from pathlib import Path
 
@@ -64,6 +65,15 @@ def test_bad_endpoint_and_both_limits():
 
 def test_bad_bench_counts():
     one_line_error(runner.invoke(app, ["bench", "world", "--robots", "1,x"]), "--robots")
+    one_line_error(runner.invoke(app, ["bench", "skill", "--ticks", "0"]), "--ticks")
+
+
+def test_bench_skill_writes_its_figures(tmp_path):
+    out = tmp_path / "skill.json"
+    result = runner.invoke(app, ["bench", "skill", "--ticks", "20", "--cpu-time", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(out.read_text())
+    assert figures["ticks"] == 20 and figures["median_ms"] > 0 and figures["within_5pct"] >= 0.5
 
 
 def test_run_dir_with_a_run_is_refused(tmp_path):
