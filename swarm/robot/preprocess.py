@@ -56,14 +56,15 @@ def factored_perception(p: Perception, features: tuple[str, ...] = ("angle", "di
                         ) -> dict[tuple[str, str], float]:
     """I_a of §6.1.3 / Eq. 7.6: {(object id, feature): value} for the nearest object and each base.
 
-    The object enters under the deictic id "object" (the thesis' "ball"; the held object while
-    the robot holds one), each seen base under its own id. "angle" is the bearing
+    The object enters under the deictic id "object" (the thesis' "ball"): the nearest object
+    that is not in the gripper. The held one is left out: it moves with the robot, so its angle
+    and distance do not answer the motors, and as "object" it filled the models' training sets
+    with surprising no-change samples until the learned turn rate lost its sign (measured on
+    ctf1 with learned skills). Each seen base enters under its own id. "angle" is the bearing
     atan2(y, x) in (-pi, pi] (0 straight ahead, counter-clockwise positive), "distance" the
     distance in metres of the centre. What is not seen is absent (no triple)."""
     items: list[tuple[str, float, float]] = []
-    q, _ = _nearest(p.objects, math.inf)
-    if p.self_state.holding >= 0:
-        q = next((o for o in p.objects if o.id == p.self_state.holding), q)
+    q, _ = _nearest([o for o in p.objects if o.id != p.self_state.holding], math.inf)
     if q is not None:
         items.append(("object", q.x, q.y))
     items.extend((b.id, b.x, b.y) for b in p.bases)

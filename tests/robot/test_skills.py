@@ -87,3 +87,21 @@ def test_collect_observation_8_6():
     held = collect_observation(perc(objects=[obj(FRONT, 0.0), obj(0.0, 2.9, 1)], holding=1,
                                     gripper="holding"), ["red", "black"], 8.0)
     assert held[0] == 0.0 and held[2] == 1.0 and held[1] == pytest.approx(0.1)
+
+
+def test_factored_perception_of_eq_7_6():
+    from swarm.robot.preprocess import factored_perception
+
+    p = perc(objects=[obj(1.0, 1.0, 0), obj(3.0, 0.0, 1)])
+    f = factored_perception(p)
+    assert f[("object", "distance")] == pytest.approx(math.sqrt(2))
+    assert f[("object", "angle")] == pytest.approx(math.pi / 4)  # left of the heading: positive
+    assert f[("black", "angle")] == pytest.approx(math.pi / 2) and f[("red", "distance")] > 2.0
+    # the held object is not "the object": the next one is
+    held = factored_perception(perc(objects=[obj(0.3, 0.0, 0), obj(3.0, 0.0, 1)], gripper="holding",
+                                    holding=0))
+    assert held[("object", "distance")] == pytest.approx(3.0)
+    alone = factored_perception(perc(objects=[obj(0.3, 0.0, 0)], gripper="holding", holding=0))
+    assert ("object", "angle") not in alone and ("red", "angle") in alone
+    assert set(factored_perception(p, ("distance",))) == {("object", "distance"), ("red", "distance"),
+                                                         ("black", "distance")}
