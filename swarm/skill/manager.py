@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from swarm.errors import ConfigError
-from swarm.params import check_field, param, to_plain
+from swarm.params import check_field, from_plain, param, to_plain
 from swarm.skill.functions import CONTROL_FUNCTIONS, BoundSkill, ErrorFunction, Skill, SkillError
 
 SCHEMA_VERSION = 1
@@ -86,11 +86,7 @@ class ManagerParams:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> ManagerParams:
         """The parameters of `to_dict`; an unknown key is a ConfigError naming it."""
-        names = set(cls.__dataclass_fields__)
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ConfigError(f"skill.{unknown[0]}: unknown key; allowed: {', '.join(sorted(names))}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        return from_plain(cls, dict(data), "skill")
 
 
 def generate(params: ManagerParams) -> list[Skill]:
