@@ -74,7 +74,8 @@ class LearnedSkills:
     def perceive(self, p: Perception) -> None:
         """Every tick, in both modes: models, ranking and extremes learn (§6.1.2)."""
         self.percept = factored_perception(p, self.robot.skill.features)
-        self.layer.perceive(self.percept, p.t)
+        own = {f"self.{k}": float(getattr(p.self_state, k)) for k in self.robot.skill.own_motion}
+        self.layer.perceive(self.percept, p.t, own)
 
     def explore(self, p: Perception, rng: np.random.Generator) -> SkillStep:
         """One exploration tick (§6.1.1)."""

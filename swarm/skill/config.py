@@ -15,6 +15,7 @@ from typing import Any
 from swarm.params import check_fields, from_plain, param, to_plain
 
 FEATURES = ("angle", "distance")
+OWN_MOTION = ("v", "w")
 CONTROLS = ("decrease", "increase", "keep")
 MODEL_KINDS = ("poly", "rbf")
 
@@ -25,6 +26,11 @@ class SkillConfig:
 
     features: tuple[str, ...] = param(FEATURES, choices=FEATURES)
     """Perceptual features ID_p of every object in I_a (§6.1.3, Eq. 7.6)."""
+    own_motion: tuple[str, ...] = param(OWN_MOTION, choices=OWN_MOTION)
+    """The robot's own measured forward speed "v" and yaw rate "w", given to the prediction
+    models as extra inputs (ours; not in I_a, never a skill target: the wheels need ~3 control
+    ticks to reach a commanded yaw rate, so the next perception depends on the current motion;
+    see swarm/skill/models.py). Empty: the models see S(t) and M(t) only, as Def. 6.6."""
     controls: tuple[str, ...] = param(("decrease",), choices=CONTROLS)
     """Control functions of the skill language (§6.3; §7.3: only "decrease", Eq. 7.5)."""
     max_errors: int = param(2, lo=1, hi=4, integer=True)

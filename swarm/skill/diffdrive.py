@@ -47,6 +47,10 @@ class DiffDriveParams:
     """Standard deviation of Gaussian noise added to (v, w) each step, as a fraction of the limits."""
     clearance: float = 0.3
     """`reset` places the robot at least this far (m) from every object and wall."""
+    response: float = math.inf
+    """Largest change of (v, w) in one tick, in command units: inf is the kinematic robot; the
+    world's force-limited wheels change the yaw rate by about 0.6 rad/s per 0.1 s tick of at most
+    1.5 rad/s (measured), i.e. 0.4, so a reversal takes ~5 ticks."""
 
 
 class DiffDrive:
@@ -57,6 +61,8 @@ class DiffDrive:
         self.names = tuple(name for name, _, _ in self.params.objects)
         self._objects = np.array([(x, y) for _, x, y in self.params.objects], dtype=float).reshape(-1, 2)
         self.pose = np.zeros(3)
+        self.motion = np.zeros(2)
+        """The current (v, w) in command units (lags the command when `response` is finite)."""
         self.bumped = False
         self._rng: np.random.Generator | None = None
 
@@ -69,6 +75,7 @@ class DiffDrive:
             if len(self._objects) == 0 or np.min(np.hypot(*(self._objects - xy).T)) >= p.clearance:
                 break
         self.pose = np.array([xy[0], xy[1], rng.uniform(-math.pi, math.pi)])
+        self.motion = np.zeros(2)
         self.bumped = False
         self._rng = rng
         return self.percept()
@@ -76,6 +83,7 @@ class DiffDrive:
     def place(self, x: float, y: float, theta: float) -> Percept:
         """Put the robot at a given pose (for tests and scripted scenes)."""
         self.pose = np.array([float(x), float(y), wrap_angle(float(theta))])
+        self.motion = np.zeros(2)
         self.bumped = False
         return self.percept()
 
@@ -91,6 +99,8 @@ class DiffDrive:
             if self._rng is None:
                 raise RuntimeError("DiffDrive.step with noise needs reset(rng) first")
             v, w = np.array([v, w]) + self._rng.normal(0.0, p.noise, 2)
+        self.motion = self.motion + np.clip(np.array([v, w]) - self.motion, -p.response, p.response)
+        v, w = self.motion
         speed, turn = v * p.max_speed, w * p.max_turn
         x, y, theta = self.pose
         mid = theta + 0.5 * turn * p.dt
@@ -109,6 +119,13 @@ class DiffDrive:
             out[(name, "angle")] = wrap_angle(math.atan2(oy - y, ox - x) - theta)
             out[(name, "distance")] = math.hypot(ox - x, oy - y)
         return out
+
+
+    def own(self) -> dict[str, float]:
+        """The robot's own measured motion (proprioception), as the world reports it: forward
+        speed (m/s) and yaw rate (rad/s) under the names the skill layer's models take."""
+        return {"self.v": float(self.motion[0] * self.params.max_speed),
+                "self.w": float(self.motion[1] * self.params.max_turn)}
 
 
 def wrap_angle(a: float) -> float:

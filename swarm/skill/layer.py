@@ -3,7 +3,8 @@
 One `SkillLayer` per robot joins the skill manager (which skills, how interesting, how reliable),
 the model manager (how the features respond to the motors) and the error minimizer (which motor
 vector makes the expected next error smallest). Every control tick the robot hands in the
-factored perception I_a (§6.1.3) and its time; `perceive` updates the models with the
+factored perception I_a (§6.1.3), its time and, optionally, its own measured motion
+(proprioception: inputs of the models, never skill targets, see models.py); `perceive` updates the models with the
 experience (S(t-1), M(t-1), S(t)) of §6.2.2.2, the interestingness ranking (Eq. 6.6) and the
 extremal values that calibrate C_s and C_a (§6.2). Then, depending on the mode:
 
@@ -103,6 +104,8 @@ class SkillLayer:
         self._new: list[BoundSkill] = []
         self.objects_seen: list[str] = []
         self._prev: Percept | None = None
+        self._own: dict[str, float] = {}
+        """The robot's own measured motion at the last perception (model inputs)."""
         self._motor = np.zeros(self.n_actuators)
         self._t_start: float | None = None
         self._hold_until = -np.inf
@@ -113,12 +116,15 @@ class SkillLayer:
         self.successes = 0
 
     # -- every tick -----------------------------------------------------------------------------
-    def perceive(self, percept: Percept, t: float) -> None:
-        """Learn from the last tick: models (§6.2.2.2), ranking (Eq. 6.6), extremes (§6.2)."""
+    def perceive(self, percept: Percept, t: float, own: dict[str, float] | None = None) -> None:
+        """Learn from the last tick: models (§6.2.2.2), ranking (Eq. 6.6), extremes (§6.2).
+
+        `own` is the robot's own measured motion now (e.g. {"self.v": ..., "self.w": ...})."""
         if self._t_start is None:
             self._t_start = float(t)
         if self._prev is not None:
-            self.models.observe(by_object(self._prev), self._motor, by_object(percept))
+            self.models.observe(by_object(self._prev), self._motor, by_object(percept), self._own)
+        self._own = {k: float(v) for k, v in (own or {}).items()}
         self.manager.observe(percept)
         self.extremes.update(percept)
         for obj in sorted({o for o, _ in percept}):
@@ -131,11 +137,14 @@ class SkillLayer:
         return self._motor.copy()
 
     def command(self, action: BoundSkill, run: _Run, percept: Percept,
-                deadline: Callable[[], bool] | None = None) -> np.ndarray | None:
-        """M(t) of Eq. 6.13 for `action` at `percept`, or None if it cannot be predicted yet."""
+                deadline: Callable[[], bool] | None = None,
+                own: dict[str, float] | None = None) -> np.ndarray | None:
+        """M(t) of Eq. 6.13 for `action` at `percept` (and own motion, default: the last
+        perceived), or None if it cannot be predicted yet."""
         if not all(k in percept for k in action.keys):
             return None
-        feats = by_object(percept)
+        own = self._own if own is None else own
+        feats = {obj: {**f, **own} for obj, f in by_object(percept).items()}
         predictors = {}
         for obj, feature in action.keys:
             model = self.models.best(feature)
@@ -149,11 +158,14 @@ class SkillLayer:
 
         return self.minimizer.minimize(expected_error, deadline=deadline, start=self._motor).motor
 
-    def plan(self, action: BoundSkill, percept: Percept) -> np.ndarray | None:
-        """M(t) that `action` started at `percept` would command there (pictures like Fig. 7.5);
-        None if it cannot be calibrated or predicted yet. Changes nothing."""
+    def plan(self, action: BoundSkill, percept: Percept,
+             own: dict[str, float] | None = None) -> np.ndarray | None:
+        """M(t) that `action` started at `percept` would command there (pictures like Fig. 7.5),
+        with the robot's own motion `own` (default: standing still, every own feature 0); None if
+        it cannot be calibrated or predicted yet. Changes nothing."""
         run = self._run(action, percept, 0.0)
-        return None if run is None else self.command(action, run, percept)
+        still = {k: 0.0 for k in self.models.own_features} if own is None else own
+        return None if run is None else self.command(action, run, percept, own=still)
 
     # -- exploration (§6.1.1) -------------------------------------------------------------------
     def explore(self, percept: Percept, t: float, rng: np.random.Generator) -> np.ndarray:

@@ -27,8 +27,15 @@ Choices where the thesis is open:
 - Models are per feature name and object-independent: their inputs are features of the same
   object (e.g. the next angle of X from the angle and distance of X and the motor command) and
   they are trained on the experiences of all objects, so what is learned on the object also
-  applies to a base. Generated input sets: {f} and all features of the object where f was first
-  seen; actuators: all motor components.
+  applies to a base. Generated input sets: {f}, all features of the object where f was first
+  seen, and, when the robot passes its own measured motion (`own`, e.g. "self.v" and "self.w"),
+  all those plus its motion; actuators: all motor components. The third set is ours: the
+  world's wheels are velocity motors with limited force, so a yaw-rate command needs ~3 ticks
+  to take effect (0.6 rad/s per 0.1 s tick, measured) and the change of an angle over one tick
+  follows the current yaw rate more than the command. Without it the models (Def. 6.6 over
+  S(t), M(t) only) averaged over the hidden motion, and the error minimizer's one-step choice
+  flipped the command every tick while the robot went on turning the same way. Which set
+  predicts best is left to the score (Eq. 6.11), as for the thesis' sets.
 - Angle features wrap at +-pi: the real next value is unwrapped to within pi of the current
   value before training and scoring (the regressor sees a continuous relation); `predict`
   returns values wrapped back into (-pi, pi], the range of the perception.
@@ -43,8 +50,13 @@ Choices where the thesis is open:
 - A model not fitted yet takes every experience until it has min_samples; afterwards only the
   interesting ones. A model is due for a refit after refit_every new samples; the manager fits at
   most max_refits due models per `observe` (never-fitted first, then most new samples), so one
-  control tick pays for at most one fit. Each fit trims the training set to the max_samples most
-  recent samples; an RBF takes the max_centers most recent of them as centres.
+  control tick pays for at most one fit. Each fit trims the training set to max_samples:
+  the newest quarter stays, the older part is thinned where it is densest in input space
+  (`thin`; "recent" keeps only the newest, as before). Measured on ctf1 with learned skills:
+  40 % of the angle models' recent samples were taken with the object under 0.25 m, pushed by
+  the robot, where the bearing jumps regardless of the motors; kept by recency they crowded out
+  the open-field samples and the learned turn lost its sign. An RBF takes the max_centers most
+  recent samples as centres.
 - Score before any scored prediction is 0.0; the squared-error sum is floored at score_floor.
 - The manager is deterministic (no randomness is needed); checkpoints (`to_dict`) hold the
   training data and error windows and restore the very same fits by refitting.
@@ -62,6 +74,7 @@ from typing import Any
 
 import numpy as np
 from scipy.interpolate import RBFInterpolator
+from scipy.spatial import cKDTree
 from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
@@ -116,7 +129,13 @@ class ModelParams:
     """The manager fits at most this many due models per `observe`; the others wait (ours: bounds
     the cost of one control tick)."""
     max_samples: int = param(1000, lo=2, hi=1_000_000, integer=True)
-    """Training set cap at each fit; the most recent samples are kept (ours)."""
+    """Training set cap at each fit (ours); which samples stay is `trim`'s choice."""
+    trim: str = param("coverage", choices=("coverage", "recent"))
+    """How a full training set is cut back to max_samples (ours): "recent" keeps the newest;
+    "coverage" keeps the newest `keep_recent` fraction and thins the older part where it is
+    densest in the (range-scaled) input space, dropping the older sample of the closest pairs."""
+    keep_recent: float = param(0.25, lo=0.0, hi=1.0)
+    """Coverage trimming: this fraction of max_samples, the newest, is never thinned (ours)."""
     surprise_factor: float = param(2.0, lo=0.0)
     """Surprise signal: error > this x the model's mean error (§6.2.2.2: twice)."""
     score_floor: float = param(1e-12, lo=1e-300)
@@ -231,7 +250,9 @@ class PolynomialModel:
 
 
 class RBFModel:
-    """Multiquadric RBF of Eq. 7.8 on range-scaled inputs, at most max_centers (most recent) centres.
+    """Multiquadric RBF of Eq. 7.8 on range-scaled inputs, at most max_centers centres: the most
+    recent (`select="recent"`) or, with "coverage", a quarter most recent and the rest thinned
+    to cover the input space (`thin`).
 
     Input dimensions constant over the centres carry no information and are left out (they would
     make a polynomial tail rank deficient); if all centres coincide the model predicts their mean.
@@ -239,9 +260,11 @@ class RBFModel:
     tenfold up to three times; if that fails too the model predicts the mean (logged).
     """
 
-    def __init__(self, smoothing: float = 1e-3, max_centers: int = 300, degree: int = 0) -> None:
+    def __init__(self, smoothing: float = 1e-3, max_centers: int = 300, degree: int = 0,
+                 select: str = "recent") -> None:
         self.smoothing = smoothing
         self.max_centers = max_centers
+        self.select = select
         self.tail_degree = degree
         self.smoothing_used: float | None = None
         """Smoothing of the last successful fit (larger than `smoothing` after a fallback)."""
@@ -254,9 +277,13 @@ class RBFModel:
         self._mean = 0.0
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> RBFModel:
-        """Fit on the last max_centers rows of (X, y) (rows in time order)."""
-        X = np.asarray(X, dtype=float)[-self.max_centers:]
-        y = np.asarray(y, dtype=float)[-self.max_centers:]
+        """Fit on max_centers rows of (X, y) (rows in time order), chosen by `select`."""
+        X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
+        if self.select == "coverage":
+            keep = thin(X, self.max_centers, self.max_centers // 4)
+            X, y = X[keep], y[keep]
+        else:
+            X, y = X[-self.max_centers:], y[-self.max_centers:]
         lo, edges = X.min(axis=0), np.ptp(X, axis=0)
         self._live = edges > 0
         self._lo, self._span = lo[self._live], edges[self._live]
@@ -293,13 +320,46 @@ class RBFModel:
         return self._rbf((X[:, self._live] - self._lo) / self._span)
 
 
+def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
+    """Indices (ascending) of `keep` rows of X (rows in time order) that cover its input space.
+
+    The last `protect` rows always stay. Columns are scaled to [0, 1] by their range; then, in
+    rounds, the closest pairs of rows (nearest neighbours by scipy's cKDTree) lose their older
+    member, until `keep` remain. A regime that floods the stream with similar samples (a robot
+    pressing against an object produces hundreds of surprising, near-identical ones) then keeps
+    its share of the input space, not of the time, and the models still know the rest."""
+    n = len(X)
+    if n <= keep:
+        return np.arange(n)
+    lo, span = X.min(axis=0), np.ptp(X, axis=0)
+    Xs = (X - lo) / np.where(span > 0, span, 1.0)
+    alive = np.ones(n, dtype=bool)
+    first_protected = n - min(protect, keep)
+    while (excess := int(alive.sum()) - keep) > 0:
+        idx = np.flatnonzero(alive)
+        d, j = cKDTree(Xs[idx]).query(Xs[idx], k=2)
+        budget, dropped = min(excess, max(1, len(idx) // 4)), 0
+        for o in np.argsort(d[:, 1], kind="stable"):
+            a, b = idx[o], idx[j[o, 1]]
+            victim = min(a, b)
+            if not (alive[a] and alive[b]) or victim >= first_protected:
+                continue
+            alive[victim] = False
+            dropped += 1
+            if dropped >= budget:
+                break
+        if dropped == 0:  # every close pair is protected: drop the oldest unprotected rows
+            alive[idx[:excess]] = False
+    return np.flatnonzero(alive)
+
+
 def make_regressor(kind: str, params: ModelParams) -> PolynomialModel | RBFModel:
     """An unfitted regressor of `kind` ("poly" or "rbf") configured by `params`."""
     if kind == "poly":
         return PolynomialModel(params.max_degree, params.min_improvement, params.patience,
                                params.validation_every, params.max_terms_fraction)
     if kind == "rbf":
-        return RBFModel(params.rbf_smoothing, params.max_centers, params.rbf_degree)
+        return RBFModel(params.rbf_smoothing, params.max_centers, params.rbf_degree, params.trim)
     raise ModelError(f"unknown model kind {kind!r}; use one of {', '.join(MODEL_KINDS)}")
 
 
@@ -339,7 +399,7 @@ class PredictionModel:
         self.pending = 0
         """Training samples added since the last fit (the last `pending` rows of X, y)."""
         self.angular = self.target in p.angular
-        self._own = self.inputs.index(self.target) if self.target in self.inputs else None
+        self._target_col = self.inputs.index(self.target) if self.target in self.inputs else None
         make_regressor(self.kind, p)  # fail early on an unknown kind
 
     @property
@@ -372,7 +432,7 @@ class PredictionModel:
 
     def _raw(self, X: np.ndarray) -> np.ndarray:
         out = self.regressor.predict(X)
-        return out if self._own is None else X[:, self._own] + out
+        return out if self._target_col is None else X[:, self._target_col] + out
 
     def _predict(self, X: np.ndarray) -> np.ndarray:
         if self.regressor is None:
@@ -423,20 +483,27 @@ class PredictionModel:
         return int(take.sum())
 
     def fit(self) -> None:
-        """Trim the training set to the max_samples most recent samples and fit a fresh regressor.
+        """Trim the training set to max_samples samples (`trim`) and fit a fresh regressor.
 
         Trimming only here keeps the data of the current fit a prefix of X, y (all but the last
         `pending` rows), so a checkpoint can restore the very same fit.
         """
         if not self.y:
             raise ModelError(f"{self.name}: no training data to fit")
-        del self.X[:-self.params.max_samples], self.y[:-self.params.max_samples]
+        p = self.params
+        if len(self.y) > p.max_samples:
+            if p.trim == "recent":
+                keep = np.arange(len(self.y) - p.max_samples, len(self.y))
+            else:
+                keep = thin(np.array(self.X), p.max_samples, int(p.keep_recent * p.max_samples))
+            self.X = [self.X[i] for i in keep]
+            self.y = [self.y[i] for i in keep]
         self._fit_prefix(len(self.y))
 
     def _fit_prefix(self, n: int) -> None:
         X, y = np.array(self.X[:n]), np.array(self.y[:n])
-        if self._own is not None:
-            y = y - X[:, self._own]
+        if self._target_col is not None:
+            y = y - X[:, self._target_col]
         self.regressor = make_regressor(self.kind, self.params).fit(X, y)
         self.pending = len(self.y) - n
 
@@ -473,6 +540,8 @@ class ModelManager:
         self.n_motor: int | None = None
         """Motor components, fixed by the first `observe`."""
         self._models: dict[str, list[PredictionModel]] = {}
+        self.own_features: tuple[str, ...] = ()
+        """Names of the robot's own motion features that models take as inputs (sorted)."""
 
     @property
     def targets(self) -> tuple[str, ...]:
@@ -483,17 +552,29 @@ class ModelManager:
         """All competing models of `target` (empty if the feature was never perceived)."""
         return list(self._models.get(target, ()))
 
-    def _generate(self, target: str, object_features: Sequence[str]) -> None:
-        """§6.2.2.2: input sets {f} and all features of the object, all actuators, x kinds."""
+    def _generate(self, target: str, object_features: Sequence[str],
+                  own_features: Sequence[str] = ()) -> None:
+        """§6.2.2.2: input sets {f}, all features of the object (and those plus the robot's own
+        motion, if any), all actuators, x kinds."""
         others = tuple(sorted(set(object_features) - {target}))
         input_sets = [(target,)] + ([(target, *others)] if others else [])
+        if own_features:
+            input_sets.append((target, *others, *sorted(own_features)))
         actuators = tuple(range(self.n_motor or 0))
         self._models[target] = [PredictionModel(target, s, actuators, kind, self.params)
                                 for s in input_sets for kind in self.params.kinds]
 
     def observe(self, prev: Mapping[str, Mapping[str, float]], motor: Sequence[float],
-                current: Mapping[str, Mapping[str, float]]) -> None:
-        """One experience (S(t-1), M(t-1), S(t)) (§6.2.2.2); maps are object id -> {feature: value}."""
+                current: Mapping[str, Mapping[str, float]],
+                own: Mapping[str, float] | None = None) -> None:
+        """One experience (S(t-1), M(t-1), S(t)) (§6.2.2.2); maps are object id -> {feature: value}.
+
+        `own` is the robot's own measured motion at t-1 (feature name -> value, names distinct
+        from the objects' features, e.g. "self.w"): inputs of every object's models, never a
+        target."""
+        own = dict(own or {})
+        if own and not self.own_features:
+            self.own_features = tuple(sorted(own))
         motor = np.asarray(motor, dtype=float).ravel()
         if self.n_motor is None:
             self.n_motor = len(motor)
@@ -503,12 +584,12 @@ class ModelManager:
         for o in objects:
             for f in current[o]:
                 if f not in self._models:
-                    self._generate(f, tuple(current[o]))
+                    self._generate(f, tuple(current[o]), tuple(own))
         for target, models in self._models.items():
             for m in models:
                 rows, y, before = [], [], []
                 for o in objects:
-                    p, c = prev[o], current[o]
+                    p, c = {**prev[o], **own}, current[o]
                     if target not in c or any(f not in p for f in m.inputs):
                         continue
                     row = [p[f] for f in m.inputs]
@@ -550,6 +631,7 @@ class ModelManager:
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data: params, motor size, every model with its data and error history."""
         return {"version": FORMAT_VERSION, "params": self.params.to_dict(), "n_motor": self.n_motor,
+                "own_features": list(self.own_features),
                 "models": [m.to_dict() for ms in self._models.values() for m in ms]}
 
     @classmethod
@@ -559,6 +641,7 @@ class ModelManager:
             raise ModelError(f"model checkpoint version {data.get('version')!r}; expected {FORMAT_VERSION}")
         manager = cls(ModelParams.from_dict(dict(data["params"])))
         manager.n_motor = data["n_motor"]
+        manager.own_features = tuple(data.get("own_features", ()))
         for d in data["models"]:
             m = PredictionModel.from_dict(d, manager.params)
             manager._models.setdefault(m.target, []).append(m)

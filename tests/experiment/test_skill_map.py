@@ -14,7 +14,9 @@ def test_skill_map_turns_towards_the_object(tmp_path):
     layer, _, _ = babble(seed=1)
     angles, distances, forward, turn = commands(layer, n=12)
     assert turn.shape == forward.shape == (12, 12) and np.all(np.isfinite(turn))
-    left, right = angles > 0.3, angles < -0.3  # object clearly left / right of the heading
+    # object clearly left / right of the heading; near +-pi (behind) either turn is right
+    side = (np.abs(angles) > 0.3) & (np.abs(angles) < np.pi - 0.3)
+    left, right = side & (angles > 0), side & (angles < 0)
     assert np.mean(turn[:, left] > 0) > 0.8 and np.mean(turn[:, right] < 0) > 0.8
     knowledge = tmp_path / "r1.json"
     knowledge.write_text(json.dumps({"controller": {"skill_layer": layer.to_dict()}}))

@@ -47,6 +47,19 @@ def test_turning_left_moves_an_object_ahead_to_negative_bearings():
     assert right[("object", "angle")] == pytest.approx(turn / 2)
 
 
+def test_a_finite_response_makes_the_motion_lag_the_command():
+    robot = DiffDrive(DiffDriveParams(objects=ONE.objects, response=0.4))
+    robot.place(0.0, 0.0, 0.0)
+    rates = []
+    for w in (1.0, 1.0, 1.0, -1.0, -1.0):
+        robot.step(np.array([0.0, w]))
+        rates.append(robot.own()["self.w"] / robot.params.max_turn)
+    assert rates == pytest.approx([0.4, 0.8, 1.0, 0.6, 0.2])
+    assert robot.own()["self.v"] == 0.0
+    robot.place(0.0, 0.0, 0.0)  # placing stops the robot
+    assert robot.own() == {"self.v": 0.0, "self.w": 0.0}
+
+
 def test_commands_are_clipped_to_the_limits():
     a, b = DiffDrive(ONE), DiffDrive(ONE)
     a.place(0.0, 0.0, 0.3)

@@ -16,6 +16,7 @@ from swarm.skill.models import (
     PolynomialModel,
     PredictionModel,
     RBFModel,
+    thin,
     wrap,
 )
 
@@ -108,6 +109,33 @@ def test_rbf_keeps_the_most_recent_centres():
     model = RBFModel(max_centers=50).fit(X, y)
     assert model.centers == 50
     assert np.allclose(model.predict(X[:5]), -1.0, atol=0.01)
+
+
+def test_coverage_centres_keep_the_sparse_past():
+    rng = np.random.default_rng(3)
+    X = np.r_[np.linspace(0.0, 1.0, 40)[:, None], rng.normal(0.5, 0.001, (260, 1))]
+    y = np.r_[np.sin(3 * X[:40, 0]), np.full(260, np.sin(1.5))]  # a flood of one state comes last
+    recent = RBFModel(max_centers=60).fit(X, y)
+    covering = RBFModel(max_centers=60, select="coverage").fit(X, y)
+    probe = np.linspace(0.0, 1.0, 11)[:, None]
+    assert covering.centers == 60
+    assert np.max(np.abs(covering.predict(probe) - np.sin(3 * probe[:, 0]))) < 0.05
+    assert np.max(np.abs(recent.predict(probe) - np.sin(3 * probe[:, 0]))) > 0.5
+
+
+def test_thin_drops_the_older_of_close_pairs_and_protects_the_newest():
+    rng = np.random.default_rng(4)
+    spread = rng.uniform(0.0, 1.0, (50, 2))
+    flood = 0.5 + rng.normal(0.0, 0.002, (400, 2))
+    X = np.r_[spread, flood, spread[:10] + 1e-9]
+    keep = thin(X, 80, protect=30)  # rows 430-459 are protected: 20 of the flood, 10 duplicates
+    assert len(keep) == 80 and np.all(np.diff(keep) > 0)
+    assert set(range(len(X) - 30, len(X))) <= set(keep.tolist())
+    assert np.count_nonzero(keep < 50) >= 36  # the sparse past stays (40 but for duplicates)
+    assert np.count_nonzero((keep >= 50) & (keep < 430)) <= 14  # 380 of the flood: cut down
+    # exact duplicates: the older one goes
+    assert not set(range(10)) & set(keep.tolist())
+    assert thin(X[:5], 10).tolist() == [0, 1, 2, 3, 4]
 
 
 def test_rbf_survives_duplicate_and_degenerate_inputs():
@@ -215,6 +243,39 @@ def test_models_are_generated_per_new_feature():
     assert manager.best("angle") is None and manager.status()["angle"]["kind"] is None
     with pytest.raises(ModelError):
         manager.observe({}, [0.0, 0.0, 0.0], {})
+
+
+def test_own_motion_is_an_extra_input_set_never_a_target():
+    manager = ModelManager()
+    prev, motor, current = _transition(np.random.default_rng(8))
+    manager.observe(prev, motor, current, own={"self.w": 0.5, "self.v": 0.1})
+    assert manager.targets == ("angle", "distance") and manager.own_features == ("self.v", "self.w")
+    assert {m.inputs for m in manager.models("angle")} == {
+        ("angle",), ("angle", "distance"), ("angle", "distance", "self.v", "self.w")}
+    restored = ModelManager.from_dict(json.loads(json.dumps(manager.to_dict())))
+    assert restored.own_features == manager.own_features
+
+
+def test_own_motion_explains_a_lagging_motor():
+    """A yaw rate that follows its command with a lag (w' = w + 0.4 (cmd - w), as the world's
+    force-limited wheels do): the next bearing depends on the current yaw rate, which only the
+    models with the robot's own motion see; Eq. 6.11 picks one of them, and it predicts far
+    better than the best model without it."""
+    rng = np.random.default_rng(21)
+    manager, w = ModelManager(), 0.0
+    for _ in range(400):
+        cmd = rng.uniform(-1.0, 1.0, 2)
+        d, a = rng.uniform(0.3, 3.0), rng.uniform(-math.pi, math.pi)
+        w_next = w + 0.4 * (cmd[1] - w)
+        _, a2 = _relative(np.array(d), np.array(a), np.array([0.0, w_next]))
+        manager.observe({"object": {"angle": a, "distance": d}}, cmd,
+                        {"object": {"angle": float(a2), "distance": d}}, own={"self.w": w})
+        w = w_next
+    best = manager.best("angle")
+    assert "self.w" in best.inputs
+    without = max((m for m in manager.models("angle") if "self.w" not in m.inputs and m.fitted),
+                  key=lambda m: m.score())
+    assert best.score() > 10 * without.score()
 
 
 def test_at_most_max_refits_models_are_fitted_per_observe():
