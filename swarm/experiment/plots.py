@@ -21,6 +21,7 @@ LABELS = {
     "regions": ("regions", "Number of regions (cf. Figs. 7.2, 8.17)"),
     "base_share": ("share of objects", "Objects per base (cf. Figs. 8.14, 8.15, 8.20, 8.21)"),
     "skill_map": ("command", "Commands of the learned skill 'decrease angle(object)' (cf. Fig. 7.5)"),
+    "models": ("share of time", "Best prediction model, RBF vs polynomial (cf. §7.4)"),
 }
 _STYLE = {"dpi": 90, "figsize": (6.4, 3.8)}
 

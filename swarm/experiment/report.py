@@ -218,6 +218,12 @@ def build(out: Path) -> dict:
                 made.append((m, drawn))
             else:
                 missing_data.append(m)
+        elif m == "models":
+            drawn = _models(out, conds, plot_dir / "models.png")
+            if drawn:
+                made.append((m, drawn))
+            else:
+                missing_data.append(m)
     summary["plots"] = {m: str(p.relative_to(out)) for m, p in made}
     summary["plots_without_data"] = missing_data
     (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
@@ -248,6 +254,16 @@ def _skill_map(out: Path, conds: dict, path: Path) -> Path | None:
                 if drawn:
                     return drawn
     return None
+
+
+def _models(out: Path, conds: dict, path: Path) -> Path | None:
+    """§7.4's model switching over the runs with learned skills (all conditions together)."""
+    from swarm.experiment.skill_map import model_plot, model_shares
+
+    files = [f for cond, c in conds.items() for r in c["runs"]
+             for f in [out / "runs" / cond / f"seed-{r['seed']}" / "status.jsonl"] if f.exists()]
+    shares = model_shares(files)
+    return model_plot(shares, path) if shares else None
 
 
 def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
@@ -309,6 +325,9 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         if metric == "skill_map":
             lines += ["No picture of the learned skill: no run's checkpoint holds the skill "
                       "'decrease angle(object)'.", ""]
+            continue
+        if metric == "models":
+            lines += ["No model plot: no robot of these runs learned its skills.", ""]
             continue
         lines += [f"No plot of `{metric}`: no robot of these runs published it in its status "
                   "(the scripted controller has no experience or regions).", ""]

@@ -65,3 +65,58 @@ def skill_map(knowledge: Path, path: Path, action: str = SKILL) -> Path | None:
     fig.savefig(path, dpi=80)
     plt.close(fig)
     return path
+
+
+def model_shares(status_files: list[Path], features: tuple[str, ...] = ("angle", "distance"),
+                 bin_seconds: float = 300.0) -> dict[str, list]:
+    """§7.4's model switching: per feature and time bin, the share of the status reports in
+    which the RBF (not the polynomial) was the best model (Eq. 6.11), as the mean over runs with
+    a 95 % interval. Reports before a feature has a fitted model (kind -1) do not count."""
+    from swarm.experiment.stats import mean_ci
+
+    per_run: dict[str, list[dict[int, list[float]]]] = {f: [] for f in features}
+    for path in status_files:
+        bins: dict[str, dict[int, list[float]]] = {f: {} for f in features}
+        for line in Path(path).read_text().splitlines():
+            try:
+                row = json.loads(line)
+                t, extra = float(row["t"]), row.get("extra") or {}
+            except (ValueError, KeyError, TypeError):
+                continue
+            for f in features:
+                kind = extra.get(f"model_{f}_rbf")
+                if kind in (0.0, 1.0):
+                    bins[f].setdefault(int(t // bin_seconds), []).append(float(kind))
+        for f in features:
+            if bins[f]:
+                per_run[f].append(bins[f])
+    out: dict[str, list] = {}
+    for f, runs in per_run.items():
+        if not runs:
+            continue
+        n_bins = 1 + max(max(b) for b in runs)
+        out[f] = [mean_ci([float(np.mean(b[i])) for b in runs if i in b]) for i in range(n_bins)]
+    return out
+
+
+def model_plot(shares: dict[str, list], path: Path, bin_seconds: float = 300.0) -> Path:
+    """The shares of `model_shares` over simulated time, one line per feature."""
+    fig, ax = plt.subplots(figsize=(6.4, 3.4), dpi=90)
+    for f, series in shares.items():
+        x = [(i + 0.5) * bin_seconds for i, e in enumerate(series) if e.n > 0]
+        m = [e.mean for e in series if e.n > 0]
+        lo = [e.lo if e.n > 1 else e.mean for e in series if e.n > 0]
+        hi = [e.hi if e.n > 1 else e.mean for e in series if e.n > 0]
+        line = ax.plot(x, m, marker="o", ms=3, label=f)[0]
+        ax.fill_between(x, lo, hi, alpha=0.2, color=line.get_color())
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_xlabel("simulated time (s)")
+    ax.set_ylabel("share of time RBF is best")
+    ax.set_title("Best prediction model: RBF vs polynomial (cf. §7.4)", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path

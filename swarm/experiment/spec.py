@@ -38,7 +38,7 @@ METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "expe
            "regions")
 """Metrics an experiment can ask for."""
 PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions",
-         "skill_map")
+         "skill_map", "models")
 """Plots an experiment can ask for."""
 _EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "max_sim_seconds",
                     "compare", "metrics", "plots", "description", "max_episode_index"}
@@ -211,9 +211,9 @@ def load(path: str | Path) -> Experiment:
         compare = (compare[0], compare[1])
     thesis = data.get("thesis", {})
     if not isinstance(thesis, dict) or any(
-            k not in METRICS or not isinstance(v, dict) for k, v in thesis.items()):
-        raise ConfigError(f"{where}: [thesis.METRIC] tables must name a metric of "
-                          f"{', '.join(METRICS)}")
+            k not in METRICS + PLOTS or not isinstance(v, dict) for k, v in thesis.items()):
+        raise ConfigError(f"{where}: [thesis.METRIC] tables must name a metric or plot of "
+                          f"{', '.join(dict.fromkeys(METRICS + PLOTS))}")
     max_idx = ex.get("max_episode_index")
     return Experiment(
         name=ex["name"], path=p.resolve(), scenario_path=scen_path, seeds=_seeds(

@@ -47,6 +47,9 @@ class SkillConfig:
     """Fraction of a feature's observed range by which C_s and C_a move inward (§6.2; ours)."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
+    lost_seconds: float = param(1.0, lo=0.0, hi=3600.0)
+    """A running skill whose features have not been perceived for this long fails; one whose
+    features are missing when it starts fails at once (ours)."""
     hold_seconds: float = param(1.0, lo=0.0, hi=600.0)
     """A requested skill whose goal holds already when it starts reports success after this long (ours)."""
     babble_seconds: float = param(120.0, lo=0.0, hi=36_000.0)

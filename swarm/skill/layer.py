@@ -33,8 +33,11 @@ Choices where the thesis is open:
 - A requested skill whose goal already holds at its start (W <= C_s) does not report success
   at once but after holding it for `hold_seconds`: otherwise the strategy re-decides every
   tick and its interactions last 0.1 s (measured: 20,000 interactions in 2,000 s).
-- A skill whose target features are not perceived (or whose models are not fitted yet) keeps
-  the last command; only its time limit ends it.
+- A skill whose models are not fitted yet keeps the last command; only its time limit ends it.
+  A skill whose features are not perceived fails: at once if they are missing when it starts,
+  after `lost_seconds` if they go missing while it runs (a held object leaves I_a, and an
+  action bound to it waited out its 30 s time limit standing still: measured on ctf1, 30 of
+  the first 1,400 s). The failure is the §5.5.2 signal: the strategy learns where it is useless.
 - A training attempt that would end at once (W <= C_s or W >= C_a at the start) is not made.
 - In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
   a run is reproducible; the robot may pass a `deadline` in realtime mode.
@@ -70,16 +73,24 @@ class _Run:
     """One execution of a bound skill: its reference perception, thresholds and start time."""
 
     def __init__(self, action: BoundSkill, ref: Percept, t0: float, c_s: float, c_a: float,
-                 hold: float = 0.0) -> None:
+                 hold: float = 0.0, lost: float = np.inf) -> None:
         self.action, self.ref, self.t0, self.c_s, self.c_a = action, dict(ref), float(t0), c_s, c_a
         known = all(k in ref for k in action.keys)
         self.hold = hold if known and action.W(ref, ref) <= c_s else 0.0
+        self.lost = lost
+        self.seen = self.t0 if known else -np.inf
+        """When the skill's features were last all perceived."""
 
     def status(self, percept: Percept, t: float, time_limit: float) -> str:
         if all(k in percept for k in self.action.keys):
+            self.seen = t
+            if self.c_a == np.inf:  # not calibrated (no extremes yet): only the limits end it
+                return FAILURE if t - self.t0 > time_limit else RUNNING
             s = status(self.action.W(self.ref, percept), self.c_s, self.c_a)
             if s == FAILURE or (s == SUCCESS and t - self.t0 >= self.hold):
                 return s
+        elif t - self.seen > self.lost:
+            return FAILURE
         return FAILURE if t - self.t0 > time_limit else RUNNING
 
 
@@ -220,7 +231,7 @@ class SkillLayer:
             c_s, c_a = thresholds(action, self.extremes, self.config.tolerance)
         except ValueError:
             return None  # a feature's range is not known yet
-        return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds)
+        return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds, self.config.lost_seconds)
 
     def pop_new_actions(self) -> list[BoundSkill]:
         """Actions notified since the last call (§6.2.1.3); their index is their place in `actions`."""
@@ -246,7 +257,8 @@ class SkillLayer:
         if not 0 <= action < len(self.actions):
             raise IndexError(f"action {action} is not one of the {len(self.actions)} notified skills")
         bound = self.actions[action]
-        self._running = self._run(bound, percept, t) or _Run(bound, percept, t, 0.0, np.inf)
+        self._running = self._run(bound, percept, t) or _Run(
+            bound, percept, t, 0.0, np.inf, lost=self.config.lost_seconds)
 
     def execute(self, percept: Percept, t: float,
                 deadline: Callable[[], bool] | None = None) -> tuple[np.ndarray, str]:

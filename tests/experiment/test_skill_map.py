@@ -24,3 +24,22 @@ def test_skill_map_turns_towards_the_object(tmp_path):
     assert out is not None and out.stat().st_size > 1000
     knowledge.write_text(json.dumps({"controller": {"strategies": []}}))
     assert skill_map(knowledge, tmp_path / "none.png") is None
+
+
+def test_model_shares_average_the_rbf_share_per_time_bin(tmp_path):
+    from swarm.experiment.skill_map import model_plot, model_shares
+
+    def write(name, rows):
+        path = tmp_path / name
+        path.write_text("\n".join(json.dumps({"t": t, "extra": {"model_angle_rbf": k}})
+                                  for t, k in rows) + "\nnot json\n")
+        return path
+
+    a = write("a.jsonl", [(0.0, -1.0), (10.0, 0.0), (20.0, 1.0), (110.0, 1.0)])
+    b = write("b.jsonl", [(5.0, 0.0), (105.0, 0.0), (150.0, 0.0)])
+    shares = model_shares([a, b], features=("angle", "distance"), bin_seconds=100.0)
+    assert list(shares) == ["angle"]  # no run reported a distance model
+    first, second = shares["angle"]
+    assert (first.n, first.mean) == (2, 0.25)  # run a: 1 of 2 (the -1 does not count); b: 0
+    assert (second.n, second.mean) == (2, 0.5)
+    assert model_plot(shares, tmp_path / "m.png", 100.0).stat().st_size > 1000

@@ -13,7 +13,7 @@ import numpy as np
 
 from swarm.skill.config import SkillConfig
 from swarm.skill.diffdrive import DiffDrive
-from swarm.skill.layer import EXPLOITATION, RUNNING, SUCCESS, SkillLayer
+from swarm.skill.layer import EXPLOITATION, FAILURE, RUNNING, SUCCESS, SkillLayer
 
 CONFIG = SkillConfig(babble_seconds=40.0, skill_time_limit=20.0, max_attempts=25)
 
@@ -96,3 +96,22 @@ def test_checkpoint_round_trip_keeps_what_was_learned():
     assert [a.name for a in again.actions] == [a.name for a in layer.actions]
     assert [s.name for s in again.manager.reliable] == [s.name for s in layer.manager.reliable]
     assert again.status()["actions"] == layer.status()["actions"]
+
+
+def test_a_skill_whose_object_is_not_perceived_fails():
+    """Missing at the start: failure at once; lost while running: failure after lost_seconds
+    (a held object leaves I_a; waiting out the time limit wasted 30 s each time on ctf1)."""
+    layer = SkillLayer(SkillConfig(lost_seconds=1.0))
+    skill = next(s for s in layer.manager.candidates if s.name == "decrease distance")
+    layer.actions.append(layer.manager.bind(skill, ["object"])[0])
+    layer.exploit()
+    other = {("yellow", "angle"): 0.1, ("yellow", "distance"): 2.0}
+    layer.start(0, other, 10.0)
+    assert layer.execute(other, 10.0)[1] == FAILURE
+    seen = {**other, ("object", "angle"): 0.2, ("object", "distance"): 1.5}
+    layer.start(0, seen, 20.0)
+    assert layer.execute(seen, 20.0)[1] == RUNNING
+    assert layer.execute(other, 20.5)[1] == RUNNING  # a short gap is survived
+    assert layer.execute(seen, 20.9)[1] == RUNNING
+    assert layer.execute(other, 21.5)[1] == RUNNING
+    assert layer.execute(other, 22.0)[1] == FAILURE  # unseen since 20.9
