@@ -4,9 +4,10 @@ One `SkillLayer` per robot joins the skill manager (which skills, how interestin
 the model manager (how the features respond to the motors) and the error minimizer (which motor
 vector makes the expected next error smallest). Every control tick the robot hands in the
 factored perception I_a (§6.1.3), its time and, optionally, its own measured motion
-(proprioception: inputs of the models, never skill targets, see models.py); `perceive` updates the models with the
-experience (S(t-1), M(t-1), S(t)) of §6.2.2.2, the interestingness ranking (Eq. 6.6) and the
-extremal values that calibrate C_s and C_a (§6.2). Then, depending on the mode:
+(proprioception: inputs of the models, never skill targets, see models.py); `perceive`
+updates the models with the experience (S(t-1), M(t-1), S(t)) of §6.2.2.2, the
+interestingness ranking (Eq. 6.6) and the extremal values that calibrate C_s and C_a (§6.2).
+Then, depending on the mode:
 
 - exploration (§6.1.1, Fig. 6.2): `explore` returns the motor vector. First pure motor babbling
   (random commands held for `babble_hold` s during `babble_seconds`), then training: the

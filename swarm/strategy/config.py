@@ -67,6 +67,16 @@ class StrategyConfig:
     """No split once this many regions exist (ours: a bound on memory and sweeping cost)."""
     split_clusters: int = _p(2, lo=2, hi=16, integer=True)
     """Transition heuristic: clusters of greedy traces by Q(s, a, s'), hence new regions, per split (ours)."""
+    split_gap: float = _p(1.5, lo=0.0)
+    """Every split group l_i is cut into its connected parts: observations closer than this many
+    times the median nearest-neighbour spacing of the group are connected (ours; 0 turns it off).
+    See swarm/strategy/connected.py."""
+    split_extent: float = _p(0.25, lo=0.0, hi=1.0)
+    """... and the cut is at least this fraction of the group's extent (the diagonal of its
+    bounding box), so that only wide gaps cut a continuous cloud (ours)."""
+    split_min_part: int = _p(2, lo=1, integer=True)
+    """... and a part of fewer observations joins its nearest larger part (ours: an outlier of a
+    continuous cloud is no region of its own)."""
     kmeans_n_init: int = _p(3, lo=1, integer=True)
     """Transition heuristic: KMeans restarts (n_init), seeded from the generator passed in (ours)."""
     tree_buffer: int = _p(64, lo=1, integer=True)

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from swarm.strategy.config import StrategyConfig, StrategyError
+from swarm.strategy.connected import split_groups
 from swarm.strategy.experience import Experience
 from swarm.strategy.exploration import choose_action, decayed_epsilon, greedy_probability
 from swarm.strategy.heuristics import Heuristic, Merge, Proposal, Split, make_heuristics
@@ -154,7 +155,11 @@ class Strategy:
 
     def _apply(self, proposal: Proposal) -> None:
         if isinstance(proposal, Split):
-            new = self.model.split(proposal.region, proposal.groups)
+            ab, gap = self.model.abstraction, self.model.config.split_gap
+            groups = split_groups(proposal.groups,
+                                  lambda ids: self.model.experience.observations(ids) / ab.scale, gap,
+                                  self.model.config.split_extent, self.model.config.split_min_part)
+            new = self.model.split(proposal.region, groups)
             self.last_change = f"split {proposal.region} -> {new}: {proposal.reason}"
         elif isinstance(proposal, Merge):
             new = self.model.merge(proposal.regions)

@@ -10,20 +10,17 @@ continues, as the robot's tasks do (§7: the object comes back after a delivery)
 observation is the cell (x, y).
 
 Two abstractions:
-- the thesis heuristics (failure + transition, §7.2 defaults) starting from one region. They find
-  a shortest path in most runs but not all: an aliased region whose greedy action mostly leads
-  into a neighbour that leads back (a 2-cycle) makes the rare successor near the goal too
-  improbable for QVar (Eq. 5.25 weights by P), and nothing splits it. We assert the rate we
-  measured (20/24 seeds at 40 episodes) is not lost: at least 6 of 8 seeds.
-  In the larger maze (10 x 8) the heuristics find a shortest path in only about 40 % of the
-  seeds (measured over 12 seeds: 5/12 at 40 and at 120 episodes; 3-7/12 with min_split_visits
-  20 or 40, 6/12 with theta_TV = 0.02, 2/12 without simplification). Traced failure (seed 3):
-  an early QVar split (interaction 104, values barely learned) clusters traces by Q alone and
-  puts (8, 0) next to the goal into one region with (1, 0) near the start; a chain merge
-  (Eq. 5.30) keeps it; the region's value is inflated by its rare successor next to the goal,
-  the neighbour region's greedy action leads back into it (a 2-cycle), and with P = 0.05 for
-  the informative successor QVar stays at 0.011, far below theta_TV = 0.2. The thesis shows one
-  run per maze (Fig. 5.5); this gap is reported, not tested away.
+- the thesis heuristics (failure + transition + reward + simplification, §7.2 defaults) starting
+  from one region, with split groups cut into connected parts (swarm/strategy/connected.py).
+  They find a shortest path in most runs but not all. Measured over seeds 0-15 at 40 episodes:
+  14/16 in the 6 x 5 maze, 12/16 in the 10 x 8 maze (without the connected parts: about 20/24
+  and 10/24 — a region made of a patch near the start and one near the goal kept a value
+  inflated by its rare successor next to the goal, its neighbour's greedy action led back into
+  it, and QVar, Eq. 5.25, weighted by P, stayed far below theta_TV). The remaining failures are
+  regions whose greedy action is deterministic into a neighbour on a detour (two steps longer)
+  or a 2-cycle that neither QVar nor the failure rate can see. We assert the rates of seeds
+  0-7 (8/8 and 6/8) are not lost, the small one with one seed of slack. The thesis shows one
+  run per maze (Fig. 5.5).
 - a fixed fine abstraction, one region per cell, plugged in as a heuristic (the `Heuristic`
   interface at work): every seed and both maze sizes find a shortest path.
 """
@@ -31,6 +28,7 @@ Two abstractions:
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from swarm.strategy import Strategy, StrategyConfig
 from swarm.strategy.heuristics import Split
@@ -99,14 +97,17 @@ def test_fine_abstraction_learns_a_shortest_path_in_both_mazes():
             assert strategy.n_regions <= len(maze.free)
 
 
-def test_thesis_heuristics_learn_a_shortest_path_in_most_runs():
-    maze = LMaze(6, 5, 2)
+@pytest.mark.parametrize("size, max_steps, at_least", [((6, 5, 2), 200, 7), ((10, 8, 3), 300, 6)])
+def test_thesis_heuristics_learn_a_shortest_path_in_most_runs(size, max_steps, at_least):
+    maze = LMaze(*size)
     found, regions = 0, []
     for seed in range(8):
-        strategy = learn(maze, seed, 40, max_steps=200)
+        strategy = learn(maze, seed, 40, max_steps=max_steps)
         path = greedy_path(strategy, maze)
         found += path[-1] == maze.goal and len(path) - 1 == maze.shortest
         regions.append(strategy.n_regions)
-    print(f"heuristics 6x5: shortest path in {found}/8 seeds; regions {regions}")
-    assert found >= 6
-    assert max(regions) < len(maze.free)  # coarser than one region per cell
+    print(f"heuristics {maze.w}x{maze.h}: shortest path in {found}/8 seeds; regions {regions} "
+          f"of {len(maze.free)} cells")
+    # a shortest path of an L maze moves only east and south: the same strategy in both sizes
+    assert found >= at_least
+    assert max(regions) <= 0.6 * len(maze.free)  # coarser than one region per cell

@@ -1,0 +1,84 @@
+"""Split groups cut into connected parts: a choice where §5.5 is open, and why we make it.
+
+split(s, l_1, ..., l_n) (§5.5) makes one region per list l_i, and Eq. 5.22 gives every other
+observation of s to the nearest new region. The heuristics build the lists from outcomes, not
+places: the failure heuristic (Eq. 5.27) puts every observation where the greedy action failed
+into one list, the transition heuristic (Eq. 5.26) every trace with a similar Q(s, a, s'). When
+one list holds observations from far-apart places (bumping into the north wall and into the
+east wall; a cell next to the start and one next to the goal whose successors happened to have
+similar values early on), its region is a union of distant patches that share one value and
+one greedy action. We traced the L-maze of Fig. 5.5 (tests/strategy/test_maze.py) failing
+this way: a region holding (1, 0) near the start and (8, 0) near the goal kept a value inflated
+by its rare successor next to the goal, its neighbour's greedy action led back into it (a
+2-cycle), and QVar (Eq. 5.25, weighted by P) stayed far below theta_TV, so nothing split it.
+
+So each list is first cut into its connected parts, and each part becomes a region: two
+observations of a list are connected when their (scaled, as in the abstraction) distance is at
+most the cut, the larger of `gap` times the median nearest-neighbour distance between the
+list's distinct observations and `extent` times the diagonal of their bounding box
+(single-linkage clustering, by scipy's cKDTree and connected_components); a part of fewer than
+`min_part` observations joins its nearest larger part. A continuous cloud stays one part
+(no gap wider than a quarter of its extent; stray outliers join the rest), patches separated
+by a wide gap become separate regions.
+
+Measured on the mazes (tests/strategy/test_maze.py, 40 episodes, §7.2 defaults, seeds 0-15):
+shortest path in 14/16 (6 x 5) and 12/16 (10 x 8) with gap 1.5, extent 0.25, min_part 2;
+without the cut about 20/24 and 10/24. With gap alone (no extent, no min_part) the 10 x 8 maze
+did a little better (21/24) but a stuck ctf1 robot with manual skills split its continuous
+observations into 56 regions instead of 6 (11 with the extent rule). On ctf1 with learned
+skills (seeds 3 and 4, 2,000 s) the cut changed neither the deliveries (4 vs 3, 1 vs 1) nor
+the regions much (11 vs 10, 9 vs 6).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+
+def connected_parts(points: np.ndarray, gap: float, extent: float = 0.0,
+                    min_part: int = 1) -> np.ndarray:
+    """Labels 0..k-1 of the connected parts of `points` (n, d); all 0 if gap <= 0 or fewer than
+    3 distinct points. Parts of fewer than `min_part` points (outliers of a cloud) join the
+    part of their nearest point among the larger parts."""
+    points = np.asarray(points, dtype=float)
+    labels = np.zeros(len(points), dtype=int)
+    if gap <= 0 or len(points) < 3:
+        return labels
+    distinct, inverse = np.unique(points, axis=0, return_inverse=True)
+    if len(distinct) < 3:
+        return labels
+    tree = cKDTree(distinct)
+    d, _ = tree.query(distinct, k=2)
+    cut = max(gap * float(np.median(d[:, 1])),
+              extent * float(np.linalg.norm(np.ptp(distinct, axis=0))))
+    _, parts = connected_components(tree.sparse_distance_matrix(tree, cut, output_type="coo_matrix"),
+                                    directed=False)
+    labels = parts[inverse.ravel()]
+    sizes = np.bincount(labels)
+    big = sizes >= min_part
+    if big.sum() <= 1:
+        return np.zeros(len(points), dtype=int)
+    small = ~big[labels]
+    if small.any():
+        _, j = cKDTree(points[~small]).query(points[small])
+        labels[small] = labels[~small][j]
+    _, labels = np.unique(labels, return_inverse=True)  # renumber 0..k-1
+    return labels.ravel()
+
+
+def split_groups(groups: Sequence[np.ndarray], observations_of, gap: float,
+                 extent: float = 0.0, min_part: int = 1) -> tuple[np.ndarray, ...]:
+    """Every group of observation ids cut into its connected parts (`observations_of(ids)` gives
+    their scaled observations), in the order of the groups and of the parts' first members."""
+    out: list[np.ndarray] = []
+    for g in groups:
+        g = np.asarray(g)
+        parts = (connected_parts(observations_of(g), gap, extent, min_part) if len(g)
+                 else np.zeros(0, dtype=int))
+        _, first = np.unique(parts, return_index=True)
+        out.extend(g[parts == parts[i]] for i in sorted(first))
+    return tuple(out)
