@@ -212,14 +212,8 @@ def build(out: Path) -> dict:
         elif m == "base_share":
             colours = {b.id: b.colour for c in conds.values() for b in c["scenario"].world.bases}
             made.append((m, plots.base_shares(plot_dir / "base_share.png", shares, colours)))
-        elif m == "skill_map":
-            drawn = _skill_map(out, conds, plot_dir / "skill_map.png")
-            if drawn:
-                made.append((m, drawn))
-            else:
-                missing_data.append(m)
-        elif m == "models":
-            drawn = _models(out, conds, plot_dir / "models.png")
+        elif m in _FROM_RUNS:  # pictures drawn from the saved runs, if any run has the data
+            drawn = _FROM_RUNS[m](out, conds, plot_dir / f"{m}.png")
             if drawn:
                 made.append((m, drawn))
             else:
@@ -264,6 +258,9 @@ def _models(out: Path, conds: dict, path: Path) -> Path | None:
              for f in [out / "runs" / cond / f"seed-{r['seed']}" / "status.jsonl"] if f.exists()]
     shares = model_shares(files)
     return model_plot(shares, path) if shares else None
+
+
+_FROM_RUNS = {"skill_map": _skill_map, "models": _models}
 
 
 def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
