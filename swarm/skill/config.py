@@ -43,8 +43,11 @@ class SkillConfig:
     """Consecutive successes after which a skill is reliable and notified (§6.2.1.3; ours)."""
     max_attempts: int = param(30, lo=1, hi=100_000, integer=True)
     """Training attempts after which an unreliable skill is given up (ours: exploration must end)."""
-    tolerance: float = param(0.05, lo=0.0, hi=0.2)
-    """Fraction of a feature's observed range by which C_s and C_a move inward (§6.2; ours)."""
+    tolerance: float = param(0.02, lo=0.0, hi=0.2)
+    """Fraction of a feature's observed range by which C_s and C_a move inward (§6.2: "a small
+    tolerance"; ours). Measured on ctf1, learned skills, seeds 1-8, 1,800 s: 0.05 lets "decrease
+    distance to object" succeed ~0.4 m short of the jaws (22 deliveries in seeds 1-6); 0.02 and
+    0.01 gave 33 and 34 there, 43 each over seeds 1-8."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
     lost_seconds: float = param(1.0, lo=0.0, hi=3600.0)

@@ -358,3 +358,22 @@ def test_params_are_validated_with_the_key_named():
     with pytest.raises(ConfigError, match="skill.kinds"):
         ModelParams(kinds=("spline",))
     assert ModelParams.from_dict(ModelParams().to_dict()) == ModelParams()
+
+
+def test_the_rbf_takes_over_a_sharp_nonlinearity_as_data_grow():
+    """§7.4's model switching, the part that holds for us: on a relation a polynomial of degree
+    <= 10 cannot follow (a smoothed step, x' = x + 0.1 m0 + 0.1 tanh(20 x), noise 0.005) the RBF
+    is the best model (Eq. 6.11) in at least 90 % of the ticks after 1,000 experiences, in every
+    seed. The other half of the claim, the polynomial first, we do not see robustly: over the
+    first 150 experiences the polynomial was best in 10-100 % of the ticks (mean 0.6, 8 seeds),
+    so it is not asserted (see the test above and the report's "models" plot)."""
+    for seed in range(4):
+        rng, manager, rbf_best, ticks = np.random.default_rng(seed), ModelManager(), 0, 0
+        for i in range(1500):
+            x, motor = rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0, 2)
+            nxt = x + 0.1 * motor[0] + 0.1 * np.tanh(20 * x) + 0.005 * rng.normal()
+            manager.observe({"o": {"x": x}}, motor, {"o": {"x": nxt}})
+            if i >= 1000:
+                ticks += 1
+                rbf_best += manager.best("x").kind == "rbf"
+        assert rbf_best >= 0.9 * ticks, (seed, rbf_best / ticks)

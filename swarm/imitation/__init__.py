@@ -1,0 +1,1 @@
+"""Sporadic imitation (§8): observation windows, frame transforms, recognition, integration."""

@@ -1,0 +1,137 @@
+"""Seeing with the demonstrator's eyes (§8.3, Eq. 8.3–8.8).
+
+The imitator I perceives a demonstrator D at position v_D^I = (x, y, z) with orientation
+theta_D^I = (alpha, beta, gamma) (roll about x, pitch about y, yaw about z), all in I's frame. Every
+positional item of I's raw perception is mapped into D's frame by M_{I->D} (Eq. 8.5, 8.6); D's own
+entry is replaced by the imitator as D would see it; the robot's own preprocessing Upsilon_s then
+gives the state D perceived (Eq. 8.7, 8.8; `swarm.robot.preprocess` holds Upsilon_s).
+
+Where the thesis is ambiguous, our choice:
+- Eq. 8.5 prints M_{D->I} = R_x R_y R_z T. Applied to a point p^D that is R (p^D + v): the
+  translation is rotated too, which is right only if v were given in D's axes. v_D^I is D's
+  position in I's frame (that is what I perceives), so we compose M_{D->I} = T R_x R_y R_z
+  (p^I = R p^D + v) and M_{I->D} = its inverse, R^T (p^I - v). The tests check both against
+  hand-computed poses.
+- The coplanar case (z = alpha = beta = 0, §8.3) is a fast path: a 2-D rotation by -gamma.
+- Orientations of items (yaw of objects and robots) are carried over as relative yaw
+  (yaw^D = yaw^I - gamma), which is exact in the coplanar case; our world's robots drive on a flat
+  floor, so their perceived pose has yaw only.
+
+Pure numpy: no clock, no I/O.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from swarm.protocol import Perception, SeenBase, SeenRobot, SelfState
+
+
+def rotation_x(alpha: float) -> np.ndarray:
+    """R_x of Eq. 8.3 (homogeneous, 4 x 4)."""
+    c, s = math.cos(alpha), math.sin(alpha)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def rotation_y(beta: float) -> np.ndarray:
+    """R_y of Eq. 8.3 (homogeneous, 4 x 4)."""
+    c, s = math.cos(beta), math.sin(beta)
+    return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def rotation_z(gamma: float) -> np.ndarray:
+    """R_z of Eq. 8.3 (homogeneous, 4 x 4)."""
+    c, s = math.cos(gamma), math.sin(gamma)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def translation(x: float, y: float, z: float) -> np.ndarray:
+    """T of Eq. 8.4 (homogeneous, 4 x 4)."""
+    t = np.eye(4)
+    t[:3, 3] = (x, y, z)
+    return t
+
+
+def demonstrator_to_imitator(position: tuple[float, float, float],
+                             orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """M_{D->I}: D's coordinates to I's, for D at `position` with `orientation` (alpha, beta,
+    gamma) in I's frame (Eq. 8.3, 8.4; composed T R_x R_y R_z, see the module docstring)."""
+    alpha, beta, gamma = orientation
+    return translation(*position) @ rotation_x(alpha) @ rotation_y(beta) @ rotation_z(gamma)
+
+
+def imitator_to_demonstrator(position: tuple[float, float, float],
+                             orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> np.ndarray:
+    """M_{I->D} of Eq. 8.5: the inverse of M_{D->I}, in closed form (R^T, -R^T v)."""
+    m = demonstrator_to_imitator(position, orientation)
+    r_t = m[:3, :3].T
+    out = np.eye(4)
+    out[:3, :3] = r_t
+    out[:3, 3] = -r_t @ m[:3, 3]
+    return out
+
+
+def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Eq. 8.6 for many points at once: (n, 3) points -> (n, 3), via homogeneous coordinates."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    return pts @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def coplanar(points_xy: np.ndarray, position_xy: tuple[float, float], gamma: float) -> np.ndarray:
+    """The coplanar fast path of Eq. 8.6 (z = alpha = beta = 0): (n, 2) points in I's frame to D's."""
+    pts = np.asarray(points_xy, dtype=float).reshape(-1, 2)
+    c, s = math.cos(gamma), math.sin(gamma)
+    dx, dy = pts[:, 0] - position_xy[0], pts[:, 1] - position_xy[1]
+    return np.column_stack([c * dx + s * dy, -s * dx + c * dy])
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str = "",
+                      imitator_led: float = 0.0, self_state: SelfState | None = None) -> Perception:
+    """I^D of Eq. 8.7: the imitator's raw perception `p` as the demonstrator would have had it.
+
+    Objects, bases and the other robots move into D's frame; D's own entry is replaced by the
+    imitator (id `imitator_id`, pose as seen from D, LED `imitator_led`). What I did not perceive
+    is absent from D's view too. `self_state` is D's body state as far as the caller could infer it
+    (default: standing, gripper open, holding nothing)."""
+    d = demonstrator
+    m = imitator_to_demonstrator((d.x, d.y, d.z), (0.0, 0.0, d.yaw))
+    objects = p.objects
+    if objects:
+        xyz = apply(m, np.array([(o.x, o.y, o.z) for o in objects]))
+        objects = tuple(replace(o, x=float(q[0]), y=float(q[1]), z=float(q[2]), yaw=_wrap(o.yaw - d.yaw))
+                        for o, q in zip(objects, xyz))
+    bases = p.bases
+    if bases:
+        xy = apply(m, np.array([(b.x, b.y, 0.0) for b in bases]))
+        bases = tuple(SeenBase(b.id, float(q[0]), float(q[1]), b.radius) for b, q in zip(bases, xy))
+    others = [r for r in p.robots if r.id != d.id]
+    robots: list[SeenRobot] = []
+    if others:
+        xyz = apply(m, np.array([(r.x, r.y, r.z) for r in others]))
+        robots = [replace(r, x=float(q[0]), y=float(q[1]), z=float(q[2]), yaw=_wrap(r.yaw - d.yaw))
+                  for r, q in zip(others, xyz)]
+    me = apply(m, np.zeros((1, 3)))[0]
+    robots.append(SeenRobot(imitator_id, float(me[0]), float(me[1]), float(me[2]), _wrap(-d.yaw),
+                            imitator_led))
+    state = self_state or SelfState(v=0.0, w=0.0, gripper="open", lifted=False, bumper=False)
+    return Perception(tick=p.tick, t=p.t, self_state=state, objects=objects, bases=bases,
+                      robots=tuple(robots), events=())
+
+
+def held_object(view: Perception, front: float, depth: float, half_span: float) -> int:
+    """Id of the object between the demonstrator's jaws in its own view, -1 if none.
+
+    The imitator cannot see another robot's gripper state; it judges it with its own body's
+    geometry (front of chassis, jaw depth, half span): the same test its grip reflex uses."""
+    for o in view.objects:
+        if front <= o.x <= front + depth and abs(o.y) < half_span:
+            return o.id
+    return -1
+
