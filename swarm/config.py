@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from swarm.errors import ConfigError
+from swarm.imitation.config import ImitationConfig
 from swarm.motivation.config import MotivationConfig, build_drive
 from swarm.skill.config import SkillConfig
 from swarm.strategy.config import StrategyConfig
@@ -179,6 +180,11 @@ class RobotConfig:
     """Parameters of the strategy layer (§5; defaults from §7.2), for controller = "learning"."""
     skill: SkillConfig = _p(factory=SkillConfig)
     """Parameters of the skill layer (§6; defaults from §7.3), for skills = "learned"."""
+    imitation: bool = _p(False)
+    """Whether the robot watches the others and imports what it understands of their rewarded
+    behaviour into its strategy (§8), for controller = "learning"."""
+    imitator: ImitationConfig = _p(factory=ImitationConfig)
+    """Parameters of imitation (§8), for imitation = true."""
     restart: str = _p("always", choices=("always", "never"))
     """Whether the supervisor restarts this robot's process when it dies."""
     restart_limit: int = _p(5, lo=0, hi=1000)

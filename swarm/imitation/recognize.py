@@ -183,3 +183,18 @@ def transition_matrix(regions: Sequence[int], n_actions: int, p) -> np.ndarray:
             out[a, i] = row / total if total > 0 else 1.0 / n_r
     return out
 
+
+
+def view_of(strategy) -> StrategyView:
+    """The `StrategyView` of a `swarm.strategy.Strategy` (a snapshot): its stored observations
+    with their regions (Eq. 8.17) and T(s', a, s) from its SMDP's counts (Eq. 8.21)."""
+    model = strategy.model
+    obs, labels = model.abstraction.points()
+    regions = tuple(int(r) for r in model.abstraction.regions)
+    smdp = model.smdp
+
+    def p(s2: int, s: int, a: int) -> float:
+        return smdp.p(s2, s, a) if smdp.n_sa(s, a) else 0.0
+
+    return StrategyView(regions, obs, labels, model.abstraction.scale.copy(),
+                        transition_matrix(regions, strategy.n_actions, p))

@@ -36,7 +36,7 @@ def votes(progress: np.ndarray, tolerance: float) -> np.ndarray:
     working = gap >= tolerance
     with np.errstate(divide="ignore", invalid="ignore"):
         v = np.where(working, (now - prev) / np.where(working, gap, 1.0), 0.0)
-    out[1:] = np.clip(v, 0.0, 1.0)
+    out[1:] = np.nan_to_num(np.clip(v, 0.0, 1.0), nan=0.0)  # a skill that cannot see its object: no vote
     return out
 
 

@@ -19,9 +19,11 @@ from typing import Any
 import numpy as np
 
 from swarm.config import RobotConfig
+from swarm.imitation.imitator import Goal
 from swarm.protocol import Perception
 from swarm.robot.preprocess import factored_perception
 from swarm.robot.skills import RUNNING, SkillStep
+from swarm.skill.functions import SkillError, thresholds
 from swarm.skill.layer import EXPLORATION, SkillLayer
 
 
@@ -93,6 +95,18 @@ class LearnedSkills:
         """All notified actions, wrapped (after a restore)."""
         self._wrapped = len(self.layer.actions)
         return [LearnedAction(self, i) for i in range(self._wrapped)]
+
+    def goals(self) -> list[Goal]:
+        """Every notified action with the thresholds it runs with (Eq. 6.5), for imitation's votes;
+        an action whose thresholds cannot be calibrated yet gets nan ones (it never votes)."""
+        out = []
+        for a in self.layer.actions:
+            try:
+                c_s, c_a = thresholds(a, self.layer.extremes, self.robot.skill.tolerance)
+            except SkillError:
+                c_s = c_a = float("nan")
+            out.append(Goal(a, c_s, c_a))
+        return out
 
     def done_exploring(self, t: float) -> bool:
         """§5.7: the strategy takes over when nothing is left to train or exploration took too long."""

@@ -25,8 +25,11 @@ from __future__ import annotations
 import numpy as np
 
 from swarm.config import RobotConfig, Scenario
+from swarm.imitation.imitator import Goal
+from swarm.imitation.recognize import view_of
 from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception
+from swarm.robot.imitation import make_imitator, manual_goals
 from swarm.robot.learned import LearnedSkills
 from swarm.robot.preprocess import collect_observation, push_observation
 from swarm.robot.skills import RUNNING, manual_skills
@@ -57,6 +60,8 @@ class LearningController:
         self._t0 = 0.0
         self._last_t: float | None = None
         self._state = "start"
+        self.imitator = make_imitator(scenario, robot, self.observation) if robot.imitation else None
+        self._base_radius = {b.id: b.radius for b in scenario.world.bases}
 
     def observation(self, p: Perception) -> np.ndarray:
         """I_s of the robot's drive (Eq. 7.3 or §8.6)."""
@@ -72,7 +77,21 @@ class LearningController:
         out = {**st, "action": float(-1 if self._action is None else self._action)}
         if self.learned:
             out.update(self.learned.status())
+        if self.imitator:
+            out.update(self.imitator.status())
         return out
+
+    def goals(self) -> list[Goal]:
+        """Each action as a goal on I_a with its progress thresholds, for the votes of §8.4.2."""
+        if self.learned is not None:
+            return self.learned.goals()
+        return manual_goals(self.skills, self.robot, self._base_radius)
+
+    def _imitate(self, p: Perception, motivation: MotivationState, strategy: Strategy) -> None:
+        """§8: watch the others; import what is understood and rewarding as separate episodes."""
+        for ep in self.imitator.step(p, motivation.wellbeing, lambda: view_of(strategy), self.goals()):
+            strategy.import_episode(ep.observations, ep.actions, ep.durations, ep.reward_splits,
+                                    source=f"imitation:{ep.demonstrator}", rng=self.rng)
 
     def step(self, p: Perception, motivation: MotivationState) -> Command:
         if self.learned is not None:
@@ -81,6 +100,8 @@ class LearningController:
                 return self._explore(p)
         strategy = self.strategies[motivation.active if motivation.active < len(self.strategies)
                                    else 0]
+        if self.imitator is not None:
+            self._imitate(p, motivation, strategy)
         dt = 0.0 if self._last_t is None else p.t - self._last_t
         self._last_t = p.t
         a = motivation.active

@@ -149,6 +149,12 @@ class Abstraction:
         used = slice(0, self._used)
         return np.sort(self._ids[used][self._alive[used]])
 
+    def points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(observations in raw units, their region labels) of every stored observation."""
+        used = slice(0, self._used)
+        alive = self._alive[used]
+        return self._pts[used][alive] * self.scale, self._lab[used][alive].copy()
+
     # -- queries ------------------------------------------------------------------------------
     def query(self, observation: np.ndarray) -> int:
         """xi(o): the region of the stored observation nearest to o (Eq. 5.21)."""

@@ -1,0 +1,60 @@
+"""Parameters of sporadic imitation (§8): one frozen dataclass, `[robots.imitator]` in a config.
+
+The thesis fixes none of these values (theta_obs "has to be determined empirically", §8.4.2);
+every default is ours and says what it does.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from swarm.params import check_fields, from_plain, param, to_plain
+
+
+@dataclass(frozen=True)
+class ImitationConfig:
+    """How a robot watches the others and what it takes from them (§8.2–8.5)."""
+
+    window: int = param(300, lo=2, hi=100_000, integer=True)
+    """N of Eq. 8.2: raw perceptions kept per observed robot (ours: 30 s at 10 Hz, about the
+    longest carry across the §8.6 arena)."""
+    k: int = param(3, lo=1, hi=1000, integer=True)
+    """k nearest stored observations of Eq. 8.17 (Fig. 8.3 uses 3)."""
+    theta_obs: float = param(0.02, lo=0.0, hi=1.0)
+    """theta_obs (§8.4.2, Alg. 2): a step whose best vote is below it is not understood (ours)."""
+    vote_tolerance: float = param(0.05, lo=0.0, hi=0.5)
+    """eps_a of Eq. 8.18: a skill this close to its optimum votes nothing (ours, one for all skills)."""
+    change_rate: float = param(1.0, lo=0.0)
+    """A significant change of the observed well-being (§8.2): the LED moves faster than this, per
+    simulated second, in one step (ours: the default theta_R of Eq. 5.11, so a change is
+    significant exactly when the robot's own motivation would call it a transition reward)."""
+    monotonic_tolerance: float = param(0.05, lo=0.0)
+    """Quasi-monotonic (§8.2): steps against the trend slower than this, per second, are noise
+    (ours: half the default excitation of 0.1/s)."""
+    calibration_seconds: float = param(10.0, lo=0.0, hi=1e6)
+    """Initial calibration of Eq. 8.29: a demonstrator is only watched for this long before it can
+    be imitated (§8.5: "an initial calibration phase where ... only observation is allowed")."""
+    min_steps: int = param(5, lo=2, hi=100_000, integer=True)
+    """Shortest stretch, in observations, worth recognising (ours)."""
+    max_gap: int = param(5, lo=0, hi=100_000, integer=True)
+    """Ticks a demonstrator may be out of view before its window is cleared (ours)."""
+    tail_steps: int = param(10, lo=0, hi=100_000, integer=True)
+    """The step of a rewarding change is often one no skill explains (a delivered object leaves
+    the gripper and the view): a tail of at most this many not-understood steps at the end of
+    the stretch is added to the last recognised interaction, so its reward is not lost (ours)."""
+    min_reward: float = param(1.0, lo=0.0)
+    """A recognised trace is imported when its approximated rewards sum to at least this in absolute
+    value (§8.5: "the approximated rewards are a valid indicator for the usefulness"; ours)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "imitator")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for a checkpoint or a TOML table."""
+        return to_plain(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ImitationConfig:
+        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
+        return from_plain(cls, data, "imitator")

@@ -1,0 +1,182 @@
+"""The imitation process of one robot (§8.2–8.5, Fig. 8.1): watch, understand, integrate.
+
+Fed only with what the world lets the robot perceive of the others (their pose relative to it,
+within its sensor range and field of view, and their LED), never another robot's state:
+
+1. every tick, each visible robot's window (Eq. 8.2) gets the robot's raw perception;
+2. when a watched robot's well-being changes significantly, the quasi-monotonic stretch before
+   the change is seen with the demonstrator's eyes (Eq. 8.3–8.8), the imitator's own skills vote
+   on each step (Eq. 8.18) and RECOGNIZE (Alg. 2) explains it with the imitator's own strategy;
+3. each recognised trace becomes interactions with approximated rewards (Eq. 8.29, 8.30), and
+   the ones worth it are returned for import as separate episodes (Fig. 8.9).
+
+Who may be imitated is decided by a hook (`choose`): given the ids of the robots whose change
+was just seen, it returns the ids to imitate (§9 fills it; by default any visible robot).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from swarm.imitation.config import ImitationConfig
+from swarm.imitation.integrate import ImportedEpisode, approximate_motivation, episode, tick_rewards
+from swarm.imitation.recognize import StrategyView, recognize
+from swarm.imitation.transform import demonstrator_view, held_object
+from swarm.imitation.votes import votes
+from swarm.imitation.window import Frame, Range, Window
+from swarm.protocol import Perception, SelfState
+from swarm.skill.functions import BoundSkill, Percept, progress
+
+Chooser = Callable[[Sequence[str]], Sequence[str]]
+
+
+@dataclass(frozen=True)
+class Goal:
+    """An action of the imitator as a goal on I_a: its bound skill and progress thresholds (Eq. 6.5)."""
+
+    skill: BoundSkill
+    c_s: float
+    c_a: float
+
+
+@dataclass(frozen=True)
+class Body:
+    """The imitator's own gripper geometry, with which it judges what another robot holds."""
+
+    front: float
+    depth: float
+    half_span: float
+
+
+@dataclass
+class Counters:
+    """What the imitation did, for the robot's status."""
+
+    attempts: int = 0
+    """Significant well-being changes of a chosen demonstrator that were analysed."""
+    traces: int = 0
+    """Traces recognised (Eq. 8.25)."""
+    imported_episodes: int = 0
+    imported_interactions: int = 0
+    rejected: int = 0
+    """Recognised traces not imported: their approximated rewards were too small."""
+    per_demonstrator: dict[str, int] = field(default_factory=dict)
+    """Imported interactions per demonstrator id."""
+
+
+def progress_matrix(goals: Sequence[Goal], percepts: Sequence[Percept]) -> np.ndarray:
+    """f_p^a(o_first, o_t) for every observation and goal (N, A); nan where a goal's features are
+    not perceived."""
+    keys = {k for g in goals for k in g.skill.keys}
+    values = {k: np.array([pc.get(k, np.nan) for pc in percepts], dtype=float) for k in keys}
+    ref = {k: float(v[0]) for k, v in values.items()}
+    out = np.empty((len(percepts), len(goals)))
+    with np.errstate(invalid="ignore"):
+        for j, g in enumerate(goals):
+            if not (np.isfinite(g.c_s) and np.isfinite(g.c_a) and g.c_s < g.c_a):
+                out[:, j] = np.nan
+                continue
+            w = g.skill.W_predicted(ref, values)
+            out[:, j] = np.where(np.isfinite(w), progress(np.nan_to_num(w), g.c_s, g.c_a), np.nan)
+    return out
+
+
+class Imitator:
+    """Windows of all watched robots, and the recognition of their rewarded stretches."""
+
+    def __init__(self, config: ImitationConfig, robot_id: str, body: Body, threshold_reward: float,
+                 observe: Callable[[Perception], np.ndarray],
+                 percept: Callable[[Perception], Percept],
+                 choose: Chooser | None = None) -> None:
+        self.config = config
+        self.robot_id = robot_id
+        self.body = body
+        self.threshold_reward = threshold_reward
+        self.observe = observe
+        """Upsilon_s, the robot's own preprocessing of raw perception into I_s (Eq. 8.8)."""
+        self.percept = percept
+        """The skill layer's factored perception I_a, for the votes."""
+        self.choose = choose or (lambda ids: ids)
+        self.windows: dict[str, Window] = {}
+        self.own = Range()
+        self.counters = Counters()
+
+    def step(self, p: Perception, own_led: float, view: Callable[[], StrategyView],
+             goals: Sequence[Goal]) -> list[ImportedEpisode]:
+        """One tick: update the windows; recognise and return the episodes worth importing.
+
+        `view` gives the strategy's current `StrategyView` (built only when needed)."""
+        self.own.update(own_led)
+        seen = {r.id: r for r in p.robots}
+        ready: dict[str, list[Frame]] = {}
+        for rid, d in seen.items():
+            w = self.windows.setdefault(rid, Window(self.config))
+            frames = w.add(p, d)
+            if frames is not None:
+                ready[rid] = frames
+        for rid, w in self.windows.items():
+            if rid not in seen:
+                w.unseen()
+        if not ready or not goals:
+            return []
+        chosen = set(self.choose(sorted(ready)))
+        out: list[ImportedEpisode] = []
+        snapshot: StrategyView | None = None
+        for rid in sorted(ready):
+            if rid not in chosen:
+                continue
+            self.counters.attempts += 1
+            snapshot = snapshot or view()
+            out.extend(self.understand(rid, ready[rid], own_led, snapshot, goals))
+        return out
+
+    def demonstrator_views(self, frames: Sequence[Frame], own_led: float) -> list[Perception]:
+        """I^D of Eq. 8.7 for each frame, with D's held object judged by the imitator's body."""
+        b = self.body
+        views = []
+        for f in frames:
+            v = demonstrator_view(f.perception, f.demonstrator, self.robot_id, own_led)
+            held = held_object(v, b.front, b.depth, b.half_span)
+            if held >= 0:
+                v = replace(v, self_state=SelfState(0.0, 0.0, "holding", False, False, held))
+            views.append(v)
+        return views
+
+    def understand(self, rid: str, frames: Sequence[Frame], own_led: float, view: StrategyView,
+                   goals: Sequence[Goal]) -> list[ImportedEpisode]:
+        """Recognise one stretch of `rid` and turn its traces into episodes worth importing."""
+        views = self.demonstrator_views(frames, own_led)
+        obs = np.array([self.observe(v) for v in views], dtype=float)
+        times = np.array([f.t for f in frames], dtype=float)
+        step_votes = votes(progress_matrix(goals, [self.percept(v) for v in views]),
+                           self.config.vote_tolerance)
+        traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k)
+        if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
+            last = traces[-1][-1]
+            traces[-1][-1] = replace(last, end=len(frames) - 1)
+        self.counters.traces += len(traces)
+        leds = np.array([f.demonstrator.led for f in frames], dtype=float)
+        mu_hat = approximate_motivation(leds, self.own.span, self.windows[rid].led.span)
+        r, rho = tick_rewards(mu_hat, times, self.threshold_reward)
+        out = []
+        for trace in traces:
+            ep = episode(rid, trace, obs, times, r, rho)
+            if ep.total_reward >= self.config.min_reward:
+                out.append(ep)
+                self.counters.imported_episodes += 1
+                self.counters.imported_interactions += len(ep.actions)
+                self.counters.per_demonstrator[rid] = (self.counters.per_demonstrator.get(rid, 0)
+                                                       + len(ep.actions))
+            else:
+                self.counters.rejected += 1
+        return out
+
+    def status(self) -> dict[str, float]:
+        c = self.counters
+        return {"imitation_attempts": float(c.attempts), "imitation_traces": float(c.traces),
+                "imitation_episodes": float(c.imported_episodes),
+                "imitation_interactions": float(c.imported_interactions),
+                "imitation_rejected": float(c.rejected), "watched": float(len(self.windows))}

@@ -1,0 +1,75 @@
+"""Integrating recognised behaviour (§8.5, Eq. 8.29, 8.30, Fig. 8.9).
+
+A recognised trace (Eq. 8.28) becomes interactions I = (o, a, d, mu, f, o') of Eq. 5.1:
+- d: the time between the start and the end of the recognised transition;
+- the motivation: approximated from the demonstrator's LED. Our LED shows -||mu^p|| (see
+  `swarm.motivation.wellbeing`), so mu^D = -LED^D; Eq. 8.29 rescales it to the imitator's own
+  range, mu_hat = mu^D (mu^I_max - mu^I_min) / (mu^D_max - mu^D_min), and the reward split of
+  Eq. 5.11 turns mu_hat's changes into the transition reward r and the reward rate rho, tick by
+  tick, exactly as the imitator's own motivation layer does (`swarm.motivation.split_reward`);
+  an interaction sums r and averages rho over its ticks, as the learning controller does;
+- f: false (§8.5: "The failure signals f are all assumed to be false").
+Whether a trace is worth importing is decided from its approximated rewards (§8.5): the sum of
+|r| + |rho| d over its interactions must reach `min_reward` (ours).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from swarm.imitation.recognize import Step
+from swarm.motivation import split_reward
+
+
+@dataclass(frozen=True)
+class ImportedEpisode:
+    """An episode for `Strategy.import_episode` (Eq. 8.30): m interactions, m + 1 observations."""
+
+    demonstrator: str
+    observations: np.ndarray
+    actions: tuple[int, ...]
+    durations: tuple[float, ...]
+    reward_splits: tuple[tuple[float, float], ...]
+
+    @property
+    def total_reward(self) -> float:
+        """Sum of |r| + |rho| d over the interactions (the usefulness test of §8.5)."""
+        return float(sum(abs(r) + abs(rho) * d for (r, rho), d in zip(self.reward_splits, self.durations)))
+
+
+def approximate_motivation(leds: np.ndarray, own_span: float, demonstrator_span: float) -> np.ndarray:
+    """mu_hat of Eq. 8.29 from the observed LED values (mu^D = -LED)."""
+    if demonstrator_span <= 0:
+        return np.zeros_like(np.asarray(leds, dtype=float))
+    return -np.asarray(leds, dtype=float) * (own_span / demonstrator_span)
+
+
+def tick_rewards(mu_hat: np.ndarray, times: np.ndarray, threshold_reward: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(r_i, rho_i) of Eq. 5.11 for each tick step (i-1, i]; index 0 is zero."""
+    r, rho = np.zeros(len(mu_hat)), np.zeros(len(mu_hat))
+    for i in range(1, len(mu_hat)):
+        ri, rhoi = split_reward([mu_hat[i - 1]], [mu_hat[i]], float(times[i] - times[i - 1]),
+                                threshold_reward)
+        r[i], rho[i] = float(ri[0]), float(rhoi[0])
+    return r, rho
+
+
+def episode(demonstrator: str, trace: list[Step], observations: np.ndarray, times: np.ndarray,
+            r: np.ndarray, rho: np.ndarray) -> ImportedEpisode:
+    """The interactions of one recognised trace (Eq. 8.30), rewards summed per transition."""
+    obs = [observations[trace[0].start]]
+    actions, durations, splits = [], [], []
+    for s in trace:
+        d = float(times[s.end] - times[s.start])
+        dt = np.diff(times[s.start:s.end + 1])
+        total_r = float(r[s.start + 1:s.end + 1].sum())
+        rate = float((rho[s.start + 1:s.end + 1] * dt).sum() / d) if d > 0 else 0.0
+        obs.append(observations[s.end])
+        actions.append(s.action)
+        durations.append(d)
+        splits.append((total_r, rate))
+    return ImportedEpisode(demonstrator, np.array(obs, dtype=float), tuple(actions), tuple(durations),
+                           tuple(splits))

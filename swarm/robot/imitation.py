@@ -1,0 +1,53 @@
+"""Wiring of the imitation layer (§8) into a learning robot: its body, preprocessing and goals.
+
+The imitator judges what it sees with its own means (§8.3, §8.4.2): its own preprocessing
+Upsilon_s (the strategy's observation), its own skill-layer perception I_a, its own gripper
+geometry for what another robot holds, and its own actions as goals with progress thresholds:
+- learned skills: their bound skill and the C_s, C_a the skill layer calibrated (Eq. 6.5);
+- hand-made skills (§8.6.1 "predefined skills ... provided by the skill layer"): "approach the
+  nearest object" is decrease distance(object), successful when the object is between the jaws
+  (C_s = chassis front + jaw depth); "approach base b" is decrease distance(b), successful on the
+  base (C_s = its radius); both abort beyond the sensor range (C_a). Our reading of §8.6.1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from swarm.config import RobotConfig, Scenario
+from swarm.imitation.imitator import Body, Goal, Imitator
+from swarm.protocol import Perception
+from swarm.robot.preprocess import factored_perception
+from swarm.robot.skills import ApproachBase, ApproachObject
+from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+
+_APPROACH = Skill((ErrorFunction("distance", "decrease"),))
+
+
+def body_of(robot: RobotConfig) -> Body:
+    m = robot.morphology
+    return Body(front=m.chassis[0] / 2, depth=m.gripper_length, half_span=m.gripper_span / 2)
+
+
+def make_imitator(scenario: Scenario, robot: RobotConfig,
+                  observe: Callable[[Perception], np.ndarray]) -> Imitator:
+    """The imitator of `robot`, seeing through `observe` (its Upsilon_s)."""
+    features = robot.skill.features
+    return Imitator(robot.imitator, robot.id, body_of(robot), scenario.motivation.threshold_reward,
+                    observe, lambda p: factored_perception(p, features))
+
+
+def manual_goals(skills: Sequence, robot: RobotConfig, base_radius: dict[str, float]) -> list[Goal]:
+    """The hand-made skills as goals (module docstring)."""
+    b, reach = body_of(robot), robot.sensor.range
+    out = []
+    for s in skills:
+        if isinstance(s, ApproachObject):
+            out.append(Goal(BoundSkill(_APPROACH, ("object",)), b.front + b.depth, reach))
+        elif isinstance(s, ApproachBase):
+            out.append(Goal(BoundSkill(_APPROACH, (s.base_id,)), base_radius[s.base_id], reach))
+        else:
+            raise TypeError(f"no goal for skill {s!r}")
+    return out
