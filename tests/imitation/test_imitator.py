@@ -1,0 +1,94 @@
+"""The imitation process end to end on constructed perceptions (§8.2–8.5, pure)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swarm.imitation.config import ImitationConfig
+from swarm.imitation.imitator import Body, Goal, Imitator, progress_matrix
+from swarm.imitation.recognize import view_of
+from swarm.protocol import Perception, SeenBase, SeenObject, SeenRobot, SelfState
+from swarm.robot.preprocess import collect_observation, factored_perception
+from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+from swarm.strategy import Strategy
+
+APPROACH = Skill((ErrorFunction("distance", "decrease"),))
+GOALS = [Goal(BoundSkill(APPROACH, ("object",)), 0.34, 8.0), Goal(BoundSkill(APPROACH, ("red",)), 0.6, 8.0)]
+BODY = Body(front=0.22, depth=0.12, half_span=0.15)
+
+
+def _imitator(**overrides) -> Imitator:
+    cfg = ImitationConfig(calibration_seconds=1.0, **overrides)
+    return Imitator(cfg, "me", BODY, 1.0, lambda p: collect_observation(p, ["red"], 8.0),
+                    lambda p: factored_perception(p))
+
+
+def _strategy() -> Strategy:
+    """An imitator that has met objects near and far, held ones and free ones (2 actions)."""
+    s = Strategy(3, 2)
+    rng = np.random.default_rng(0)
+    s.observe(np.array([3.0, 2.0, 0.0]))
+    for _ in range(40):
+        s.observe(np.array([rng.uniform(0, 4), rng.uniform(0, 4), 0.0]), (0.0, -0.1), 1.0,
+                  action=int(rng.integers(2)), rng=rng)
+    return s
+
+
+def _carry(k: int, n: int) -> tuple[Perception, SeenRobot]:
+    """Tick k of n: the imitator stands at the origin facing +x; D drives north along x = 3 from
+    y = 0 to the red base at (3, 3.5), holding an object in its jaws; it delivers at the end."""
+    y = 3.2 * k / (n - 1)
+    led = -100.0 - 0.01 * k + (20.0 if k == n - 1 else 0.0)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    held = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + 0.28, 0.09, 0.0)
+    p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(held,),
+                   bases=(SeenBase("red", 3.0, 3.5, 0.6),), robots=(d,))
+    return p, d
+
+
+def test_progress_matrix_reads_each_goal_and_marks_what_is_not_seen():
+    p, _ = _carry(0, 10)
+    pc = factored_perception(p)
+    f = progress_matrix(GOALS, [pc, {}])
+    d_red = math.hypot(3.0, 3.5)
+    assert f[0, 1] == pytest.approx((8.0 - d_red) / (8.0 - 0.6))
+    assert np.isnan(f[1]).all()
+
+
+def test_a_watched_delivery_is_recognised_as_approach_base_and_imported_with_its_reward():
+    imi, strategy = _imitator(), _strategy()
+    n, imported = 40, []
+    for k in range(n):
+        p, _ = _carry(k, n)
+        own_led = -50.0 - (40.0 if k % 2 else 0.0)  # the imitator's own range: 40, twice D's
+        imported += imi.step(p, own_led, lambda: view_of(strategy), GOALS)
+    (ep,) = imported
+    assert ep.demonstrator == "d"
+    assert ep.actions[-1] == 1, "the carry is explained by the imitator's approach-red skill"
+    assert ep.observations[0][0] == 0.0, "D holds the object (judged with the imitator's jaws)"
+    r_total = sum(r for r, _ in ep.reward_splits)
+    # D's LED spans 19.99 (-100.38 .. -80.39), all of it the final rise: Eq. 8.29 maps it onto
+    # the imitator's own span of 40
+    assert r_total == pytest.approx(40.0, rel=1e-9)
+    assert sum(ep.durations) == pytest.approx(0.1 * (n - 1))
+    st = imi.status()
+    assert (st["imitation_attempts"], st["imitation_episodes"]) == (1.0, 1.0)
+    assert st["imitation_interactions"] == len(ep.actions)
+    before = strategy.model.experience.ids().size
+    strategy.import_episode(ep.observations, ep.actions, ep.durations, ep.reward_splits, source="imitation:d")
+    assert strategy.model.experience.ids().size == before + len(ep.actions) + 1
+
+
+def test_the_chooser_hook_decides_whom_to_imitate_and_no_goal_means_no_attempt():
+    strategy = _strategy()
+    for choose, goals, attempts in ((lambda ids: [], GOALS, 0), (None, [], 0), (None, GOALS, 1)):
+        imi = _imitator()
+        if choose:
+            imi.choose = choose
+        for k in range(40):
+            p, _ = _carry(k, 40)
+            imi.step(p, -50.0 - 20.0 * (k % 2), lambda: view_of(strategy), goals)
+        assert imi.status()["imitation_attempts"] == attempts
