@@ -574,6 +574,42 @@ def bench_skill(
         json_file.write_text(json.dumps(r, indent=2))
 
 
+@bench_app.command("imitation")
+@user_errors
+def bench_imitation(
+    window: Annotated[int, typer.Option(help="Observations in the recognised stretch.")] = 200,
+    regions: Annotated[int, typer.Option(help="Regions of the imitator's strategy.")] = 20,
+    skills: Annotated[int, typer.Option(help="Skills (actions) of the imitator.")] = 8,
+    reps: Annotated[int, typer.Option(help="Stretches to recognise.")] = 30,
+    seed: Annotated[int, typer.Option(help="Seed of the workload.")] = 0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Cost of recognising one observed stretch (§8.4: votes, Viterbi, RETRIEVE, rewards) and of
+    watching one robot per tick (transform into its view and preprocessing)."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.imitation.bench import bench_imitation as run
+
+    for name, value, low in (("--window", window, 2), ("--regions", regions, 1), ("--skills", skills, 1),
+                             ("--reps", reps, 1)):
+        if value < low:
+            raise _fail(f"{name} must be at least {low}, got {value}")
+    r = run(seed, timer=time.perf_counter, window=window, regions=regions, skills=skills, reps=reps)
+    t = Table(title="imitation: recognise one stretch (target: <= 20 ms for 200 observations, "
+                    "20 regions, 8 skills)")
+    for col in ("observations", "regions", "skills", "median ms", "p99 ms", "Viterbi median ms",
+                "watch us/frame"):
+        t.add_column(col, justify="right")
+    t.add_row(str(r["window"]), str(r["regions"]), str(r["skills"]), f"{r['median_ms']:.2f}",
+              f"{r['p99_ms']:.2f}", f"{r['recognize_median_ms']:.2f}", f"{r['watch_us_per_frame']:.0f}")
+    Console().print(t)
+    if json_file:
+        json_file.write_text(json.dumps(r, indent=2))
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="swarm")

@@ -76,6 +76,16 @@ def test_bench_skill_writes_its_figures(tmp_path):
     assert figures["ticks"] == 20 and figures["median_ms"] > 0 and figures["within_5pct"] >= 0.5
 
 
+def test_bench_imitation_writes_its_figures(tmp_path):
+    out = tmp_path / "imitation.json"
+    result = runner.invoke(app, ["bench", "imitation", "--reps", "3", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(out.read_text())
+    assert (figures["window"], figures["regions"], figures["skills"]) == (200, 20, 8)
+    assert figures["median_ms"] > 0 and figures["transitions_median"] >= 1
+    one_line_error(runner.invoke(app, ["bench", "imitation", "--window", "1"]), "--window")
+
+
 def test_run_dir_with_a_run_is_refused(tmp_path):
     (tmp_path / "events.jsonl").write_text("")
     one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--run-dir",

@@ -27,7 +27,7 @@ from swarm.imitation.recognize import StrategyView, recognize
 from swarm.imitation.transform import demonstrator_view, held_object
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
-from swarm.protocol import Perception, SelfState
+from swarm.protocol import Perception, SeenRobot, SelfState
 from swarm.skill.functions import BoundSkill, Percept, progress
 
 Chooser = Callable[[Sequence[str]], Sequence[str]]
@@ -113,7 +113,9 @@ class Imitator:
         seen = {r.id: r for r in p.robots}
         ready: dict[str, list[Frame]] = {}
         for rid, d in seen.items():
-            w = self.windows.setdefault(rid, Window(self.config))
+            w = self.windows.get(rid)
+            if w is None:
+                w = self.windows[rid] = Window(self.config, self._derive)
             frames = w.add(p, d)
             if frames is not None:
                 ready[rid] = frames
@@ -130,29 +132,34 @@ class Imitator:
                 continue
             self.counters.attempts += 1
             snapshot = snapshot or view()
-            out.extend(self.understand(rid, ready[rid], own_led, snapshot, goals))
+            out.extend(self.understand(rid, ready[rid], snapshot, goals))
         return out
 
-    def demonstrator_views(self, frames: Sequence[Frame], own_led: float) -> list[Perception]:
-        """I^D of Eq. 8.7 for each frame, with D's held object judged by the imitator's body."""
+    def demonstrator_view(self, p: Perception, d: SeenRobot) -> Perception:
+        """I^D of Eq. 8.7, with D's held object judged by the imitator's own body (the imitator
+        itself appears in it with LED 0: no Upsilon of ours reads the LED)."""
         b = self.body
-        views = []
-        for f in frames:
-            v = demonstrator_view(f.perception, f.demonstrator, self.robot_id, own_led)
-            held = held_object(v, b.front, b.depth, b.half_span)
-            if held >= 0:
-                v = replace(v, self_state=SelfState(0.0, 0.0, "holding", False, False, held))
-            views.append(v)
-        return views
+        v = demonstrator_view(p, d, self.robot_id)
+        held = held_object(v, b.front, b.depth, b.half_span)
+        if held >= 0:
+            v = Perception(v.tick, v.t, SelfState(0.0, 0.0, "holding", False, False, held),
+                           v.objects, v.bases, v.robots, ())
+        return v
 
-    def understand(self, rid: str, frames: Sequence[Frame], own_led: float, view: StrategyView,
+    def _derive(self, p: Perception, d: SeenRobot) -> tuple[np.ndarray, Percept]:
+        """What recognition needs of a frame, computed once when it arrives: O^D's entry
+        (Upsilon_s of D's view, Eq. 8.8) and D's I_a for the votes."""
+        v = self.demonstrator_view(p, d)
+        return np.asarray(self.observe(v), dtype=float), self.percept(v)
+
+    def understand(self, rid: str, frames: Sequence[Frame], view: StrategyView,
                    goals: Sequence[Goal]) -> list[ImportedEpisode]:
         """Recognise one stretch of `rid` and turn its traces into episodes worth importing."""
-        views = self.demonstrator_views(frames, own_led)
-        obs = np.array([self.observe(v) for v in views], dtype=float)
+        derived = [f.derived if f.derived is not None else self._derive(f.perception, f.demonstrator)
+                   for f in frames]
+        obs = np.array([o for o, _ in derived], dtype=float)
         times = np.array([f.t for f in frames], dtype=float)
-        step_votes = votes(progress_matrix(goals, [self.percept(v) for v in views]),
-                           self.config.vote_tolerance)
+        step_votes = votes(progress_matrix(goals, [pc for _, pc in derived]), self.config.vote_tolerance)
         traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k)
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
             last = traces[-1][-1]

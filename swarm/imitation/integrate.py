@@ -48,12 +48,19 @@ def approximate_motivation(leds: np.ndarray, own_span: float, demonstrator_span:
 
 def tick_rewards(mu_hat: np.ndarray, times: np.ndarray, threshold_reward: float
                  ) -> tuple[np.ndarray, np.ndarray]:
-    """(r_i, rho_i) of Eq. 5.11 for each tick step (i-1, i]; index 0 is zero."""
+    """(r_i, rho_i) of Eq. 5.11 for each tick step (i-1, i]; index 0 is zero.
+
+    One `split_reward` call per distinct step length (in lockstep all steps are one control
+    period, so one call)."""
+    mu_hat, times = np.asarray(mu_hat, dtype=float), np.asarray(times, dtype=float)
     r, rho = np.zeros(len(mu_hat)), np.zeros(len(mu_hat))
-    for i in range(1, len(mu_hat)):
-        ri, rhoi = split_reward([mu_hat[i - 1]], [mu_hat[i]], float(times[i] - times[i - 1]),
-                                threshold_reward)
-        r[i], rho[i] = float(ri[0]), float(rhoi[0])
+    if len(mu_hat) < 2:
+        return r, rho
+    dt = np.diff(times)
+    for step in np.unique(dt):
+        at = np.flatnonzero(dt == step)
+        ri, rhoi = split_reward(mu_hat[at], mu_hat[at + 1], float(step), threshold_reward)
+        r[at + 1], rho[at + 1] = ri, rhoi
     return r, rho
 
 

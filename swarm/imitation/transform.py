@@ -23,11 +23,10 @@ Pure numpy: no clock, no I/O.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
-from swarm.protocol import Perception, SeenBase, SeenRobot, SelfState
+from swarm.protocol import Perception, SeenBase, SeenObject, SeenRobot, SelfState
 
 
 def rotation_x(alpha: float) -> np.ndarray:
@@ -99,27 +98,33 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
     Objects, bases and the other robots move into D's frame; D's own entry is replaced by the
     imitator (id `imitator_id`, pose as seen from D, LED `imitator_led`). What I did not perceive
     is absent from D's view too. `self_state` is D's body state as far as the caller could infer it
-    (default: standing, gripper open, holding nothing)."""
+    (default: standing, gripper open, holding nothing). All positions of one perception go through
+    one transform: the coplanar fast path when D stands on I's plane (z = 0; the perceived pose
+    has yaw only), Eq. 8.5/8.6 in full otherwise."""
     d = demonstrator
-    m = imitator_to_demonstrator((d.x, d.y, d.z), (0.0, 0.0, d.yaw))
-    objects = p.objects
-    if objects:
-        xyz = apply(m, np.array([(o.x, o.y, o.z) for o in objects]))
-        objects = tuple(replace(o, x=float(q[0]), y=float(q[1]), z=float(q[2]), yaw=_wrap(o.yaw - d.yaw))
-                        for o, q in zip(objects, xyz))
-    bases = p.bases
-    if bases:
-        xy = apply(m, np.array([(b.x, b.y, 0.0) for b in bases]))
-        bases = tuple(SeenBase(b.id, float(q[0]), float(q[1]), b.radius) for b, q in zip(bases, xy))
     others = [r for r in p.robots if r.id != d.id]
-    robots: list[SeenRobot] = []
-    if others:
-        xyz = apply(m, np.array([(r.x, r.y, r.z) for r in others]))
-        robots = [replace(r, x=float(q[0]), y=float(q[1]), z=float(q[2]), yaw=_wrap(r.yaw - d.yaw))
-                  for r, q in zip(others, xyz)]
-    me = apply(m, np.zeros((1, 3)))[0]
-    robots.append(SeenRobot(imitator_id, float(me[0]), float(me[1]), float(me[2]), _wrap(-d.yaw),
-                            imitator_led))
+    n_o, n_b = len(p.objects), len(p.bases)
+    pts = np.zeros((n_o + n_b + len(others) + 1, 3))
+    for i, o in enumerate(p.objects):
+        pts[i] = (o.x, o.y, o.z)
+    for i, b in enumerate(p.bases):
+        pts[n_o + i, :2] = (b.x, b.y)
+    for i, r in enumerate(others):
+        pts[n_o + n_b + i] = (r.x, r.y, r.z)
+    # the last row stays (0, 0, 0): the imitator itself
+    if d.z == 0.0:
+        q = np.column_stack([coplanar(pts[:, :2], (d.x, d.y), d.yaw), pts[:, 2]])
+    else:
+        q = apply(imitator_to_demonstrator((d.x, d.y, d.z), (0.0, 0.0, d.yaw)), pts)
+    rows = q.tolist()
+    objects = tuple(SeenObject(o.id, o.shape, o.width, o.height, o.mass, o.friction, x, y, z,
+                               _wrap(o.yaw - d.yaw))
+                    for o, (x, y, z) in zip(p.objects, rows[:n_o]))
+    bases = tuple(SeenBase(b.id, x, y, b.radius) for b, (x, y, _) in zip(p.bases, rows[n_o:n_o + n_b]))
+    robots = [SeenRobot(r.id, x, y, z, _wrap(r.yaw - d.yaw), r.led)
+              for r, (x, y, z) in zip(others, rows[n_o + n_b:-1])]
+    me = rows[-1]
+    robots.append(SeenRobot(imitator_id, me[0], me[1], me[2], _wrap(-d.yaw), imitator_led))
     state = self_state or SelfState(v=0.0, w=0.0, gripper="open", lifted=False, bumper=False)
     return Perception(tick=p.tick, t=p.t, self_state=state, objects=objects, bases=bases,
                       robots=tuple(robots), events=())

@@ -19,7 +19,9 @@ Our definitions (the thesis gives none):
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -29,11 +31,14 @@ from swarm.protocol import Perception, SeenRobot
 
 @dataclass(frozen=True)
 class Frame:
-    """One entry of O^I: the imitator's raw perception and the demonstrator as seen in it."""
+    """One entry of O^I: the imitator's raw perception and the demonstrator as seen in it, with
+    what the imitator derived from it when it arrived (whatever the window's `derive` returns;
+    the imitator stores D's I_s and I_a there, so recognition does not redo them)."""
 
     t: float
     perception: Perception
     demonstrator: SeenRobot
+    derived: Any = None
 
 
 class Range:
@@ -53,8 +58,10 @@ class Range:
 class Window:
     """O^I and the LED record of one observed robot."""
 
-    def __init__(self, config: ImitationConfig) -> None:
+    def __init__(self, config: ImitationConfig,
+                 derive: Callable[[Perception, SeenRobot], Any] | None = None) -> None:
         self.config = config
+        self.derive = derive
         self.frames: deque[Frame] = deque(maxlen=config.window)
         self.led = Range()
         self.first_seen: float | None = None
@@ -70,7 +77,7 @@ class Window:
             self.first_seen = p.t
         self.missed = 0
         self.led.update(d.led)
-        self.frames.append(Frame(p.t, p, d))
+        self.frames.append(Frame(p.t, p, d, self.derive(p, d) if self.derive else None))
         if len(self.frames) < 2 or p.t - self.first_seen < self.config.calibration_seconds:
             return None
         leds = np.fromiter((f.demonstrator.led for f in self.frames), dtype=float, count=len(self.frames))

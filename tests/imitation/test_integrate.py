@@ -11,7 +11,8 @@ from swarm.imitation.recognize import Step
 
 def test_eq_8_29_rescales_the_demonstrators_drive_to_the_imitators_range():
     leds = np.array([-10.0, -20.0])
-    np.testing.assert_allclose(approximate_motivation(leds, own_span=5.0, demonstrator_span=10.0), [5.0, 10.0])
+    got = approximate_motivation(leds, own_span=5.0, demonstrator_span=10.0)
+    np.testing.assert_allclose(got, [5.0, 10.0])
     np.testing.assert_allclose(approximate_motivation(leds, 5.0, 0.0), [0.0, 0.0])
 
 
