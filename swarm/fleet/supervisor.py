@@ -48,6 +48,8 @@ class RobotView:
     restarts: int = 0
     dropped: int = 0
     failed: bool = False
+    imitation: str = ""
+    """"attempts / traces / imported interactions" of a robot that imitates (§8), else empty."""
     _tick: int = -1
     _wall: float = 0.0
 
@@ -63,6 +65,14 @@ def status_record(st: RobotStatus) -> dict:
     return {"id": st.id, "tick": st.tick, "t": round(st.t, 6), "controller": st.controller,
             "state": st.state, "deliveries": st.deliveries, "led": st.led,
             "dropped": st.dropped, "restarts": st.restarts, "extra": st.extra}
+
+
+def imitation_cell(extra: dict[str, float]) -> str:
+    """"attempts / traces / imported interactions" from a status' extra, "" if it does not imitate."""
+    if "imitation_attempts" not in extra:
+        return ""
+    return "/".join(str(int(extra.get(k, 0))) for k in
+                    ("imitation_attempts", "imitation_traces", "imitation_interactions"))
 
 
 def pick_listen(listen: str | None) -> str:
@@ -143,6 +153,7 @@ class Supervisor:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
             v.controller, v.state, v.led, v.dropped = st.controller, st.state, st.led, st.dropped
+            v.imitation = imitation_cell(st.extra)
 
     def _on_truth(self, _key: str, tr: Truth) -> None:
         with self._lock:
