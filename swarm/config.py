@@ -61,6 +61,10 @@ class BaseConfig:
     """RGB colour in [0, 1]."""
     value: float = _p(100.0)
     """Reward for delivering an object here (§7.1: 100; §8.6.1: 20 / 20 / 10,000)."""
+    height: float = _p(0.0, lo=0.0, hi=0.5)
+    """A raised platform (§8.4.3, Fig. 8.6): an object counts as delivered only if it enters the
+    disc with its bottom at least this high, i.e. carried in lifted. Drawn, not solid, like the
+    flat bases: our robots lift by 8 cm and could not climb a solid step to put it down."""
 
 
 @dataclass(frozen=True)
@@ -116,6 +120,10 @@ class WorldConfig:
     """Publish world/truth every this many ticks."""
 
 
+LIFT_HEIGHT = 0.08
+"""How far a raised gripper lifts a held object, metres (the world's lift; robots know their own)."""
+
+
 @dataclass(frozen=True)
 class MorphologyConfig:
     """Physical parameters of a robot body (Tab. 9.2); heterogeneity comes from these."""
@@ -164,14 +172,18 @@ class RobotConfig:
     """Start heading in degrees; random when absent."""
     count: int = _p(1, lo=1, hi=1000)
     """Number of robots in this group."""
-    controller: str = _p("scripted", choices=("scripted", "learning"))
+    controller: str = _p("scripted", choices=("scripted", "learning", "observer"))
     """What turns perceptions into commands: hand-written skills, or the motivation and
-    strategy layers learning (§7.4) over the skills named by `skills`."""
+    strategy layers learning (§7.4) over the skills named by `skills`; "observer" is a learning
+    robot that stands still and only watches and imitates (the fixed imitator of §8.4.3)."""
     skills: str = _p("scripted", choices=("scripted", "learned"))
     """Learning controller's action set: the hand-made skills ("manual", §7.4) or skills the
     skill layer learns by motor babbling ("learned", §6, §7.3: the fully autonomous robot)."""
     target_base: str = _p("nearest")
     """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
+    lift_object: bool = _p(False)
+    """Scripted controller: lift a seized object before carrying it (the demonstrator of §8.4.3);
+    learning controller with hand-made skills: one more skill, lifting the held object."""
     morphology: MorphologyConfig = _p(factory=MorphologyConfig)
     """Body parameters."""
     sensor: SensorConfig = _p(factory=SensorConfig)

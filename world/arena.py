@@ -116,11 +116,13 @@ def build_floor_and_walls(client: int, arena: ArenaConfig) -> int:
 
 
 def build_bases(client: int, bases: Sequence[BaseConfig]) -> None:
-    """Flat coloured discs, visual only: nothing collides with a base."""
+    """Coloured discs (a raised base: a cylinder of its height), visual only: nothing collides
+    with a base."""
     for b in bases:
-        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=b.radius, length=0.002,
+        h = max(b.height, 0.002)
+        vis = p.createVisualShape(p.GEOM_CYLINDER, radius=b.radius, length=h,
                                   rgbaColor=[*b.colour, 1.0], physicsClientId=client)
-        p.createMultiBody(0.0, -1, vis, [b.position[0], b.position[1], 0.001],
+        p.createMultiBody(0.0, -1, vis, [b.position[0], b.position[1], h / 2],
                           physicsClientId=client)
 
 

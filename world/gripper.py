@@ -37,14 +37,13 @@ import math
 
 import numpy as np
 
+from swarm.config import LIFT_HEIGHT  # one value for the world and the robots
 from world.arena import ObjectBody, wake
 from world.body import BodyGeometry, G
 from world.engine import pybullet as p
 
 log = logging.getLogger(__name__)
 
-LIFT_HEIGHT = 0.08
-"""How far the raised gripper lifts a held object, metres."""
 LIFT_SPEED = 0.2
 """Speed of the lift, m/s (LIFT_HEIGHT in 0.4 s)."""
 SLIP_TOLERANCE = 0.04

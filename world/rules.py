@@ -1,6 +1,7 @@
 """Rules of the capture-the-flag task: when an object counts as delivered (thesis §7, §8.6).
 
-An object is delivered when its centre enters a base's disc (2-D distance below the radius).
+An object is delivered when its centre enters a base's disc (2-D distance below the radius); a
+raised base (a platform, §8.4.3) takes it only if it arrives lifted above the platform's height.
 Only the entry counts: an object that stays in a base (world.respawn = false) or starts in one is
 not delivered again until it has left. Pure numpy, so it is tested without PyBullet.
 """
@@ -10,9 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 
-def containing_base(object_xy: np.ndarray, base_xy: np.ndarray, base_radius: np.ndarray) -> np.ndarray:
+def containing_base(object_xy: np.ndarray, base_xy: np.ndarray, base_radius: np.ndarray,
+                    object_bottom: np.ndarray | None = None,
+                    base_height: np.ndarray | None = None) -> np.ndarray:
     """For each object (M, 2), the index of the first base (config order) whose disc holds its
-    centre, or -1."""
+    centre, or -1. With `object_bottom` (M,) and `base_height` (B,), a raised base (height > 0)
+    holds only objects whose bottom is at least its height (carried in lifted)."""
     object_xy = np.asarray(object_xy, dtype=float).reshape(-1, 2)
     base_xy = np.asarray(base_xy, dtype=float).reshape(-1, 2)
     out = np.full(len(object_xy), -1, dtype=int)
@@ -20,6 +24,9 @@ def containing_base(object_xy: np.ndarray, base_xy: np.ndarray, base_radius: np.
         return out
     d2 = ((object_xy[:, None, :] - base_xy[None, :, :]) ** 2).sum(axis=2)
     inside = d2 < np.asarray(base_radius, dtype=float)[None, :] ** 2
+    if object_bottom is not None and base_height is not None:
+        h = np.asarray(base_height, dtype=float)[None, :]
+        inside &= (h <= 0) | (np.asarray(object_bottom, dtype=float)[:, None] >= h)
     hit = inside.any(axis=1)
     out[hit] = inside[hit].argmax(axis=1)
     return out

@@ -97,6 +97,7 @@ class Simulation:
         self._bases = [BaseInfo(b.id, b.position[0], b.position[1], b.radius) for b in w.bases]
         self._base_discs = np.array([[b.x, b.y, b.radius] for b in self._bases]).reshape(-1, 3)
         self._base_value = [b.value for b in w.bases]
+        self._base_height = np.array([b.height for b in w.bases], dtype=float)
 
         self.robot_ids: tuple[str, ...] = scenario.robot_ids
         self._index = {rid: i for i, rid in enumerate(self.robot_ids)}
@@ -126,8 +127,7 @@ class Simulation:
         self._pending: list[list[WorldEvent]] = [[] for _ in self.robot_ids]
         self.tick = 0
         self._read_state()
-        self._in_base = rules.containing_base(self._obj_pos[:, :2], self._base_discs[:, :2],
-                                              self._base_discs[:, 2])
+        self._in_base = self._containing_base()
         log.info("world ready: %d robots, %d objects, %d bases, %d substeps of %.4f s per tick",
                  len(self._robots), len(self._objects), len(self._bases), self.substeps, self._dt)
 
@@ -300,12 +300,16 @@ class Simulation:
             else:
                 self._last_toucher[j] = i
 
+    def _containing_base(self) -> np.ndarray:
+        bottom = self._obj_pos[:, 2] - np.array([o.rest_z for o in self._objects])
+        return rules.containing_base(self._obj_pos[:, :2], self._base_discs[:, :2], self._base_discs[:, 2],
+                                     bottom, self._base_height)
+
     def _deliveries(self, event) -> None:
         """Objects whose centre entered a base: delivered, released, respawned."""
         if not self._bases or not self._objects:
             return
-        now = rules.containing_base(self._obj_pos[:, :2], self._base_discs[:, :2],
-                                    self._base_discs[:, 2])
+        now = self._containing_base()
         for j in rules.entries(self._in_base, now):
             b = int(now[j])
             robot = self._last_toucher[j]

@@ -16,6 +16,7 @@ was just seen, it returns the ids to imitate (§9 fills it; by default any visib
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
@@ -23,7 +24,7 @@ import numpy as np
 
 from swarm.imitation.config import ImitationConfig
 from swarm.imitation.integrate import ImportedEpisode, approximate_motivation, episode, tick_rewards
-from swarm.imitation.recognize import StrategyView, recognize
+from swarm.imitation.recognize import StrategyView, recognize, timeline
 from swarm.imitation.transform import demonstrator_view, held_object
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
@@ -31,6 +32,9 @@ from swarm.protocol import Perception, SeenRobot, SelfState
 from swarm.skill.functions import BoundSkill, Percept, progress
 
 Chooser = Callable[[Sequence[str]], Sequence[str]]
+
+LOG_SIZE = 50
+"""Recognitions kept in the imitation log (knowledge checkpoint, `swarm` inspection)."""
 
 
 @dataclass(frozen=True)
@@ -40,6 +44,12 @@ class Goal:
     skill: BoundSkill
     c_s: float
     c_a: float
+    name: str = ""
+    """The action's name (for the imitation log); default the bound skill's."""
+
+    @property
+    def label(self) -> str:
+        return self.name or self.skill.name
 
 
 @dataclass(frozen=True)
@@ -103,6 +113,8 @@ class Imitator:
         self.windows: dict[str, Window] = {}
         self.own = Range()
         self.counters = Counters()
+        self.log: deque[dict] = deque(maxlen=LOG_SIZE)
+        """The last recognitions: demonstrator, time span, timeline, traces, what was imported."""
 
     def step(self, p: Perception, own_led: float, view: Callable[[], StrategyView],
              goals: Sequence[Goal]) -> list[ImportedEpisode]:
@@ -169,10 +181,19 @@ class Imitator:
         mu_hat = approximate_motivation(leds, self.own.span, self.windows[rid].led.span)
         r, rho = tick_rewards(mu_hat, times, self.threshold_reward)
         out = []
+        names = [g.label for g in goals]
+        entry = {"demonstrator": rid, "t_start": float(times[0]), "t_end": float(times[-1]),
+                 "timeline": [(float(times[a]), float(times[b]), names[k] if k >= 0 else None)
+                              for a, b, k in timeline(step_votes, self.config.theta_obs, 2)],
+                 "traces": [[(float(times[s.start]), float(times[s.end]), s.region, names[s.action],
+                              s.next_region) for s in tr] for tr in traces],
+                 "imported": 0}
+        self.log.append(entry)
         for trace in traces:
             ep = episode(rid, trace, obs, times, r, rho)
             if ep.total_reward >= self.config.min_reward:
                 out.append(ep)
+                entry["imported"] += len(ep.actions)
                 self.counters.imported_episodes += 1
                 self.counters.imported_interactions += len(ep.actions)
                 self.counters.per_demonstrator[rid] = (self.counters.per_demonstrator.get(rid, 0)
@@ -180,6 +201,15 @@ class Imitator:
             else:
                 self.counters.rejected += 1
         return out
+
+    def to_dict(self) -> dict:
+        """Plain data for the knowledge checkpoint: counters and the recognition log."""
+        c = self.counters
+        return {"counters": {"attempts": c.attempts, "traces": c.traces,
+                             "imported_episodes": c.imported_episodes,
+                             "imported_interactions": c.imported_interactions, "rejected": c.rejected,
+                             "per_demonstrator": dict(c.per_demonstrator)},
+                "log": list(self.log)}
 
     def status(self) -> dict[str, float]:
         c = self.counters

@@ -172,6 +172,29 @@ def recognize(view: StrategyView, obs: np.ndarray, times: np.ndarray, step_votes
     return traces
 
 
+def timeline(step_votes: np.ndarray, theta_obs: float, min_steps: int = 1) -> list[tuple[int, int, int]]:
+    """What the imitator saw, step by step (Figs. 8.7, 8.8): runs of steps with the same best-voted
+    skill, or -1 where no skill reaches theta_obs (not understood), as (first observation, last
+    observation, skill). Runs shorter than `min_steps` steps join the run before them."""
+    v = np.asarray(step_votes, dtype=float)
+    if len(v) < 2:
+        return []
+    label = np.where(v[1:].max(axis=1) >= theta_obs, v[1:].argmax(axis=1), -1)
+    runs: list[list[int]] = []  # [start step, end step, label]
+    for t, lab in enumerate(label.tolist(), start=1):
+        if runs and runs[-1][2] == lab:
+            runs[-1][1] = t
+        else:
+            runs.append([t, t, lab])
+    merged: list[list[int]] = []
+    for r in runs:
+        if merged and (r[1] - r[0] + 1 < min_steps or merged[-1][2] == r[2]):
+            merged[-1][1] = r[1]
+        else:
+            merged.append(r)
+    return [(a - 1, b, lab) for a, b, lab in merged]
+
+
 def transition_matrix(regions: Sequence[int], n_actions: int, p) -> np.ndarray:
     """T[a, i, j] from a callable p(s2, s, a) -> probability (nan or 0-row = untried: uniform)."""
     n_r = len(regions)
@@ -191,6 +214,9 @@ def view_of(strategy) -> StrategyView:
     model = strategy.model
     obs, labels = model.abstraction.points()
     regions = tuple(int(r) for r in model.abstraction.regions)
+    if not regions:  # no experience yet: one region holds every state (§5.4's start)
+        return StrategyView((0,), np.zeros((0, obs.shape[1])), np.zeros(0, dtype=np.int64),
+                            model.abstraction.scale.copy(), np.ones((strategy.n_actions, 1, 1)))
     smdp = model.smdp
 
     def p(s2: int, s: int, a: int) -> float:

@@ -44,9 +44,9 @@ def make_controller(scenario: Scenario, robot: RobotConfig,
         from swarm.robot.scripted import ScriptedController
 
         return ScriptedController(scenario, robot, rng)
-    if robot.controller == "learning":
+    if robot.controller in ("learning", "observer"):
         from swarm.robot.learning import LearningController
 
-        return LearningController(scenario, robot, rng)
+        return LearningController(scenario, robot, rng, passive=robot.controller == "observer")
     raise ConfigError(f"robots.{robot.id}.controller: {robot.controller!r} is not allowed; "
-                      "use 'scripted' or 'learning'")
+                      "use 'scripted', 'learning' or 'observer'")

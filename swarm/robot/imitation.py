@@ -8,6 +8,7 @@ geometry for what another robot holds, and its own actions as goals with progres
   nearest object" is decrease distance(object), successful when the object is between the jaws
   (C_s = chassis front + jaw depth); "approach base b" is decrease distance(b), successful on the
   base (C_s = its radius); both abort beyond the sensor range (C_a). Our reading of §8.6.1.
+  "lift the held object" is increase height(held), done at 90 % of the robot's lift.
 """
 
 from __future__ import annotations
@@ -16,14 +17,15 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from swarm.config import RobotConfig, Scenario
+from swarm.config import LIFT_HEIGHT, RobotConfig, Scenario
 from swarm.imitation.imitator import Body, Goal, Imitator
 from swarm.protocol import Perception
 from swarm.robot.preprocess import factored_perception
-from swarm.robot.skills import ApproachBase, ApproachObject
+from swarm.robot.skills import ApproachBase, ApproachObject, LiftObject
 from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
 
 _APPROACH = Skill((ErrorFunction("distance", "decrease"),))
+_LIFT = Skill((ErrorFunction("height", "increase"),))
 
 
 def body_of(robot: RobotConfig) -> Body:
@@ -39,15 +41,21 @@ def make_imitator(scenario: Scenario, robot: RobotConfig,
                     observe, lambda p: factored_perception(p, features))
 
 
-def manual_goals(skills: Sequence, robot: RobotConfig, base_radius: dict[str, float]) -> list[Goal]:
-    """The hand-made skills as goals (module docstring)."""
+def manual_goals(skills: Sequence, robot: RobotConfig, base_radius: dict[str, float],
+                 rest_height: float) -> list[Goal]:
+    """The hand-made skills as goals (module docstring); `rest_height` is the height of an
+    object's centre resting on the floor (the lowest of the scenario's objects)."""
     b, reach = body_of(robot), robot.sensor.range
     out = []
     for s in skills:
         if isinstance(s, ApproachObject):
-            out.append(Goal(BoundSkill(_APPROACH, ("object",)), b.front + b.depth, reach))
+            out.append(Goal(BoundSkill(_APPROACH, ("object",)), b.front + b.depth, reach, s.name))
         elif isinstance(s, ApproachBase):
-            out.append(Goal(BoundSkill(_APPROACH, (s.base_id,)), base_radius[s.base_id], reach))
+            out.append(Goal(BoundSkill(_APPROACH, (s.base_id,)), base_radius[s.base_id], reach, s.name))
+        elif isinstance(s, LiftObject):
+            # increase height(held) (Eq. 6.2: error 1/|z|): done at 90 % of the lift, failed on the floor
+            out.append(Goal(BoundSkill(_LIFT, ("held",)), 1.0 / (rest_height + 0.9 * LIFT_HEIGHT),
+                            1.0 / rest_height, s.name))
         else:
             raise TypeError(f"no goal for skill {s!r}")
     return out

@@ -105,7 +105,7 @@ class LearnedSkills:
                 c_s, c_a = thresholds(a, self.layer.extremes, self.robot.skill.tolerance)
             except SkillError:
                 c_s = c_a = float("nan")
-            out.append(Goal(a, c_s, c_a))
+            out.append(Goal(a, c_s, c_a, a.name))
         return out
 
     def done_exploring(self, t: float) -> bool:

@@ -41,8 +41,11 @@ class LearningController:
 
     name = "learning"
 
-    def __init__(self, scenario: Scenario, robot: RobotConfig, rng: np.random.Generator):
+    def __init__(self, scenario: Scenario, robot: RobotConfig, rng: np.random.Generator,
+                 passive: bool = False):
         self.rng = rng
+        self.passive = passive
+        """An observer: it never acts, it only watches and imitates (§8.4.3's fixed roles)."""
         self.robot = robot
         self.base_ids = [b.id for b in scenario.world.bases]
         self.sensor_range = robot.sensor.range
@@ -62,6 +65,8 @@ class LearningController:
         self._state = "start"
         self.imitator = make_imitator(scenario, robot, self.observation) if robot.imitation else None
         self._base_radius = {b.id: b.radius for b in scenario.world.bases}
+        self._rest_height = min((o.width if o.shape == "sphere" else o.height) / 2
+                                for o in scenario.world.objects) if scenario.world.objects else 0.1
 
     def observation(self, p: Perception) -> np.ndarray:
         """I_s of the robot's drive (Eq. 7.3 or §8.6)."""
@@ -85,7 +90,7 @@ class LearningController:
         """Each action as a goal on I_a with its progress thresholds, for the votes of §8.4.2."""
         if self.learned is not None:
             return self.learned.goals()
-        return manual_goals(self.skills, self.robot, self._base_radius)
+        return manual_goals(self.skills, self.robot, self._base_radius, self._rest_height)
 
     def _imitate(self, p: Perception, motivation: MotivationState, strategy: Strategy) -> None:
         """§8: watch the others; import what is understood and rewarding as separate episodes."""
@@ -102,6 +107,9 @@ class LearningController:
                                    else 0]
         if self.imitator is not None:
             self._imitate(p, motivation, strategy)
+        if self.passive:
+            self._state = "watching"
+            return Command(tick=p.tick)
         dt = 0.0 if self._last_t is None else p.t - self._last_t
         self._last_t = p.t
         a = motivation.active
@@ -120,7 +128,7 @@ class LearningController:
                              action=self._action, rng=self.rng)
             self._start(strategy.act(o, self.rng), p)
             result = self.skills[self._action].step(p)
-        return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=False)
+        return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=result.lift)
 
     def _explore(self, p: Perception) -> Command:
         """§6.1.1: the skill layer babbles and trains; the strategy waits and collects actions."""
@@ -144,6 +152,8 @@ class LearningController:
         out = {"strategies": [s.to_dict() for s in self.strategies]}
         if self.learned is not None:
             out["skill_layer"] = self.learned.to_dict()
+        if self.imitator is not None:
+            out["imitation"] = self.imitator.to_dict()
         return out
 
     def restore(self, data: dict) -> None:

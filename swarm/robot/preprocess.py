@@ -62,16 +62,24 @@ def factored_perception(p: Perception, features: tuple[str, ...] = ("angle", "di
     with surprising no-change samples until the learned turn rate lost its sign (measured on
     ctf1 with learned skills). Each seen base enters under its own id. "angle" is the bearing
     atan2(y, x) in (-pi, pi] (0 straight ahead, counter-clockwise positive), "distance" the
-    distance in metres of the centre. What is not seen is absent (no triple)."""
-    items: list[tuple[str, float, float]] = []
+    distance in metres of the centre; "height" (if asked for) the height of an object's centre above
+the floor, and with it the held object enters as "held" (§8.4.3: the ball's height shows
+lifting). What is not seen is absent (no triple)."""
+    items: list[tuple[str, float, float, float | None]] = []
     q, _ = _nearest([o for o in p.objects if o.id != p.self_state.holding], math.inf)
     if q is not None:
-        items.append(("object", q.x, q.y))
-    items.extend((b.id, b.x, b.y) for b in p.bases)
+        items.append(("object", q.x, q.y, q.z))
+    if "height" in features:
+        held = next((o for o in p.objects if o.id == p.self_state.holding), None)
+        if held is not None:
+            items.append(("held", held.x, held.y, held.z))
+    items.extend((b.id, b.x, b.y, None) for b in p.bases)
     out: dict[tuple[str, str], float] = {}
-    for name, x, y in items:
+    for name, x, y, z in items:
         if "angle" in features:
             out[(name, "angle")] = math.atan2(y, x)
         if "distance" in features:
             out[(name, "distance")] = math.hypot(x, y)
+        if "height" in features and z is not None:
+            out[(name, "height")] = z
     return out

@@ -1,10 +1,11 @@
 """Hand-written skills that deliver objects: the thesis' "manual skills" (§7.4, §8.6.1).
 
-Skills: turn towards and approach the nearest free object, seize it between the jaws, push it
-(held in the closed gripper) to the chosen base, and back off and turn when blocked or after a
-delivery. Each skill is a small pure function of the perception returning a motor vector, so the
-learning controller can later use them as its action set. The controller is a state machine over
-them; randomness (which way to turn when stuck) comes from the robot's own generator.
+Skills: turn towards and approach the nearest free object, seize it between the jaws (and, with
+`lift_object`, lift it), push it (held in the closed gripper) to the chosen base, and back off
+and turn when blocked or after a delivery. Each skill is a small pure function of the
+perception returning a motor vector, so the learning controller can later use them as its
+action set. The controller is a state machine over them; randomness (which way to turn when
+stuck) comes from the robot's own generator.
 """
 
 from __future__ import annotations
@@ -72,6 +73,8 @@ class ScriptedController:
         self._grip = False
         self._target: int | None = None
         self._search_ticks = 0
+        self.lift_object = robot.lift_object
+        self._lift = False
 
     def state(self) -> str:
         return self._state
@@ -108,15 +111,15 @@ class ScriptedController:
         moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
         self._stuck = self._stuck + 1 if me.bumper and not moving else 0
         if delivered and self._state != "backoff":
-            self._grip = False
+            self._grip = self._lift = False
             self._to("backoff", 2 * BACKOFF_TICKS)
         elif self._stuck > STUCK_TICKS and self._state != "backoff":
-            self._grip = False
+            self._grip = self._lift = False
             self._stuck = 0
             self._turn_dir = 1.0 if self.rng.random() < 0.5 else -1.0
             self._to("backoff", 2 * BACKOFF_TICKS)
         motor = self._act(p)
-        return Command(tick=p.tick, motor=motor, grip=self._grip, lift=False, led=0.0)
+        return Command(tick=p.tick, motor=motor, grip=self._grip, lift=self._lift, led=0.0)
 
     def _act(self, p: Perception) -> tuple[float, float]:
         me = p.self_state
@@ -126,9 +129,17 @@ class ScriptedController:
                 self._to("search")
             return (-0.6, 0.0) if self._timer >= BACKOFF_TICKS else (0.0, self._turn_dir)
 
+        if self._state == "lift":  # stand still until the gripper is up
+            if me.gripper != "holding":
+                self._grip = self._lift = False
+                self._to("search")
+            elif me.lifted:
+                self._to("carry")
+            return (0.0, 0.0)
+
         if self._state == "carry":
             if me.gripper != "holding":  # lost it: open and go again
-                self._grip = False
+                self._grip = self._lift = False
                 self._to("search")
                 return (0.0, 0.0)
             base = self._choose_base(p)
@@ -139,7 +150,8 @@ class ScriptedController:
         if self._state == "grasp":
             self._timer -= 1
             if me.gripper == "holding":
-                self._to("carry")
+                self._lift = self.lift_object
+                self._to("lift" if self.lift_object else "carry")
                 return (0.0, 0.0)
             if self._timer <= 0:  # closed on nothing: open and approach again
                 self._grip = False

@@ -36,6 +36,7 @@ class SkillStep:
     motor: tuple[float, float]
     grip: bool
     status: str = RUNNING
+    lift: bool = False
 
 
 @dataclass
@@ -132,6 +133,30 @@ class ApproachBase(_Common):
         return SkillStep(steer_to(base.x, base.y, gain=1.5), self._carrying)
 
 
+class LiftObject(_Common):
+    """Lift the held object (§8.4.3: the demonstrator's "lifting the ball"); success once the
+    gripper is up, failure if nothing is held. With `lift_object` a learning robot has it."""
+
+    def __init__(self, **limits: float):
+        super().__init__(**limits)
+        self.name = "lift_object"
+
+    def start(self, p: Perception) -> None:
+        self._reset(p)
+
+    def step(self, p: Perception) -> SkillStep:
+        me = p.self_state
+        if me.gripper != "holding":
+            return SkillStep((0.0, 0.0), False, FAILURE)
+        if me.lifted:
+            return SkillStep((0.0, 0.0), True, SUCCESS, lift=True)
+        if p.t - self._t0 > self.time_limit:
+            return SkillStep((0.0, 0.0), True, FAILURE)
+        return SkillStep((0.0, 0.0), True, lift=True)
+
+
 def manual_skills(robot: RobotConfig, base_ids: list[str]) -> list:
-    """The action set of §8.6.1: approach the nearest object, then one skill per base."""
-    return [ApproachObject(robot), *(ApproachBase(robot.id, b) for b in base_ids)]
+    """The action set of §8.6.1: approach the nearest object, then one skill per base (and, with
+    `lift_object`, lifting the held object)."""
+    lift = [LiftObject()] if robot.lift_object else []
+    return [ApproachObject(robot), *(ApproachBase(robot.id, b) for b in base_ids), *lift]

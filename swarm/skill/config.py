@@ -14,7 +14,7 @@ from typing import Any
 
 from swarm.params import check_fields, from_plain, param, to_plain
 
-FEATURES = ("angle", "distance")
+FEATURES = ("angle", "distance", "height")
 OWN_MOTION = ("v", "w")
 CONTROLS = ("decrease", "increase", "keep")
 MODEL_KINDS = ("poly", "rbf")
@@ -24,8 +24,9 @@ MODEL_KINDS = ("poly", "rbf")
 class SkillConfig:
     """The skill layer of one robot (§6); defaults from §7.3 where the thesis has one."""
 
-    features: tuple[str, ...] = param(FEATURES, choices=FEATURES)
-    """Perceptual features ID_p of every object in I_a (§6.1.3, Eq. 7.6)."""
+    features: tuple[str, ...] = param(FEATURES[:2], choices=FEATURES)
+    """Perceptual features ID_p of every object in I_a (§6.1.3, Eq. 7.6: angle and distance;
+    "height" adds objects' heights and the held object, for recognising lifting, §8.4.3)."""
     own_motion: tuple[str, ...] = param(OWN_MOTION, choices=OWN_MOTION)
     """The robot's own measured forward speed "v" and yaw rate "w", given to the prediction
     models as extra inputs (ours; not in I_a, never a skill target: the wheels need ~3 control
