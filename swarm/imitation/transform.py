@@ -12,7 +12,9 @@ Where the thesis is ambiguous, our choice:
   position in I's frame (that is what I perceives), so we compose M_{D->I} = T R_x R_y R_z
   (p^I = R p^D + v) and M_{I->D} = its inverse, R^T (p^I - v). The tests check both against
   hand-computed poses.
-- The coplanar case (z = alpha = beta = 0, §8.3) is a fast path: a 2-D rotation by -gamma.
+- The coplanar case (z = alpha = beta = 0, §8.3) is a fast path: a 2-D rotation by -gamma. A
+  perceived robot has yaw only (alpha = beta = 0), so `demonstrator_view` always takes it, with
+  z shifted by D's height (exact: R_x = R_y = E); the full matrices serve other poses.
 - Orientations of items (yaw of objects and robots) are carried over as relative yaw
   (yaw^D = yaw^I - gamma), which is exact in the coplanar case; our world's robots drive on a flat
   floor, so their perceived pose has yaw only.
@@ -99,8 +101,7 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
     imitator (id `imitator_id`, pose as seen from D, LED `imitator_led`). What I did not perceive
     is absent from D's view too. `self_state` is D's body state as far as the caller could infer it
     (default: standing, gripper open, holding nothing). All positions of one perception go through
-    one transform: the coplanar fast path when D stands on I's plane (z = 0; the perceived pose
-    has yaw only), Eq. 8.5/8.6 in full otherwise."""
+    one vectorised transform."""
     d = demonstrator
     others = [r for r in p.robots if r.id != d.id]
     n_o, n_b = len(p.objects), len(p.bases)
@@ -111,11 +112,10 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
         pts[n_o + i, :2] = (b.x, b.y)
     for i, r in enumerate(others):
         pts[n_o + n_b + i] = (r.x, r.y, r.z)
-    # the last row stays (0, 0, 0): the imitator itself
-    if d.z == 0.0:
-        q = np.column_stack([coplanar(pts[:, :2], (d.x, d.y), d.yaw), pts[:, 2]])
-    else:
-        q = apply(imitator_to_demonstrator((d.x, d.y, d.z), (0.0, 0.0, d.yaw)), pts)
+    # the last row stays (0, 0, 0): the imitator itself. A perceived robot has yaw only
+    # (alpha = beta = 0), so R_x = R_y = E and Eq. 8.6 is the 2-D rotation plus a shift in z:
+    # exact, whatever D's height
+    q = np.column_stack([coplanar(pts[:, :2], (d.x, d.y), d.yaw), pts[:, 2] - d.z])
     rows = q.tolist()
     objects = tuple(SeenObject(o.id, o.shape, o.width, o.height, o.mass, o.friction, x, y, z,
                                _wrap(o.yaw - d.yaw))

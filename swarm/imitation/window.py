@@ -77,8 +77,12 @@ class Window:
             self.first_seen = p.t
         self.missed = 0
         self.led.update(d.led)
+        last = self.frames[-1] if self.frames else None
         self.frames.append(Frame(p.t, p, d, self.derive(p, d) if self.derive else None))
-        if len(self.frames) < 2 or p.t - self.first_seen < self.config.calibration_seconds:
+        if last is None or p.t - self.first_seen < self.config.calibration_seconds:
+            return None
+        # the common case in O(1): the newest step is no significant change
+        if abs(d.led - last.demonstrator.led) <= self.config.change_rate * max(p.t - last.t, 1e-9):
             return None
         leds = np.fromiter((f.demonstrator.led for f in self.frames), dtype=float, count=len(self.frames))
         times = np.fromiter((f.t for f in self.frames), dtype=float, count=len(self.frames))
