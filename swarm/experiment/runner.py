@@ -91,13 +91,14 @@ def prepare(exp: Experiment, out: Path) -> list[RunSpec]:
     data = experiment_record(exp)
     data["seeds"] = exp_seeds
     record.write_text(json.dumps(data, indent=2))
-    specs = []
+    scenarios = {}
     for c in exp.conditions:
-        scen = out / "scenarios" / f"{c.name}.toml"
+        scenarios[c.name] = scen = out / "scenarios" / f"{c.name}.toml"
         scen.write_text(cfgmod.dumps_toml(cfgmod.to_dict(c.scenario)))
-        for s in exp.seeds:
-            specs.append(RunSpec(c.name, s, run_path(out, c.name, s), scen))
-    return specs
+    # seed by seed, every condition of a seed together: an experiment stopped early has all
+    # conditions for the seeds it covers, so what finished can be compared
+    return [RunSpec(c.name, s, run_path(out, c.name, s), scenarios[c.name])
+            for s in exp.seeds for c in exp.conditions]
 
 
 def _up_argv(exp: Experiment, rs: RunSpec) -> list[str]:
