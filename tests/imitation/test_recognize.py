@@ -78,3 +78,17 @@ def test_nothing_understood_gives_no_trace_and_bad_shapes_are_named():
         recognize(_view(), x, times[:-1], v, theta_obs=0.3)
     with pytest.raises(ValueError, match="votes for 2 skills"):
         recognize(_view(), x, times, v[:, :2], theta_obs=0.3)
+
+
+def test_timeline_labels_runs_of_best_skills_and_gaps():
+    """Figs. 8.7/8.8: what was seen, step by step; short runs join the one before."""
+    from swarm.imitation.recognize import timeline
+
+    v = np.zeros((10, 2))
+    v[1:4, 0] = 0.5   # steps 1-3: skill 0
+    v[4:6] = 0.001    # steps 4-5: nothing understood
+    v[6, 0] = 0.5     # step 6: a one-step blip of skill 0
+    v[7:, 1] = 0.5    # steps 7-9: skill 1
+    assert timeline(v, theta_obs=0.01) == [(0, 3, 0), (3, 5, -1), (5, 6, 0), (6, 9, 1)]
+    assert timeline(v, theta_obs=0.01, min_steps=2) == [(0, 3, 0), (3, 6, -1), (6, 9, 1)]
+    assert timeline(v[:1], theta_obs=0.01) == []
