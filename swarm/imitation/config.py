@@ -43,6 +43,14 @@ class ImitationConfig:
     """The step of a rewarding change is often one no skill explains (a delivered object leaves
     the gripper and the view): a tail of at most this many not-understood steps at the end of
     the stretch is added to the last recognised interaction, so its reward is not lost (ours)."""
+    calibration: str = param("drift", choices=("drift", "range"))
+    """The scale of Eq. 8.29, mu_hat = mu^D x scale^I / scale^D: "range" is the thesis' running
+    (max - min) of each robot's LED; "drift" (ours, default) the median rate of each robot's
+    continuous LED changes. Why: the ranges depend on what each robot happened to earn, so with
+    "range" a robot that had delivered to the 10,000 base once imported another robot's 20 for a
+    low base as 9,771 (measured, ctf3 seed 2). For robots of one design the drifts are equal and
+    the scale is 1; robots that show well-being on other scales are rescaled by their drift.
+    Without a drift measured yet the scale is 1."""
     min_reward: float = param(1.0, lo=0.0)
     """A recognised trace is imported when its approximated rewards sum to at least this in absolute
     value (§8.5: "the approximated rewards are a valid indicator for the usefulness"; ours)."""

@@ -111,7 +111,7 @@ class Imitator:
         """The skill layer's factored perception I_a, for the votes."""
         self.choose = choose or (lambda ids: ids)
         self.windows: dict[str, Window] = {}
-        self.own = Range()
+        self.own = Range(config.change_rate)
         self.counters = Counters()
         self.log: deque[dict] = deque(maxlen=LOG_SIZE)
         """The last recognitions: demonstrator, time span, timeline, traces, what was imported."""
@@ -121,7 +121,7 @@ class Imitator:
         """One tick: update the windows; recognise and return the episodes worth importing.
 
         `view` gives the strategy's current `StrategyView` (built only when needed)."""
-        self.own.update(own_led)
+        self.own.update(own_led, p.t)
         seen = {r.id: r for r in p.robots}
         ready: dict[str, list[Frame]] = {}
         for rid, d in seen.items():
@@ -178,7 +178,11 @@ class Imitator:
             traces[-1][-1] = replace(last, end=len(frames) - 1)
         self.counters.traces += len(traces)
         leds = np.array([f.demonstrator.led for f in frames], dtype=float)
-        mu_hat = approximate_motivation(leds, self.own.span, self.windows[rid].led.span)
+        d = self.windows[rid].led
+        if self.config.calibration == "range":
+            mu_hat = approximate_motivation(leds, self.own.span, d.span)
+        else:
+            mu_hat = approximate_motivation(leds, self.own.drift or 1.0, d.drift or 1.0)
         r, rho = tick_rewards(mu_hat, times, self.threshold_reward)
         out = []
         names = [g.label for g in goals]

@@ -42,17 +42,33 @@ class Frame:
 
 
 class Range:
-    """Running minimum and maximum of a robot's LED (Eq. 8.29's mu_min, mu_max)."""
+    """What the imitator keeps of a robot's LED for Eq. 8.29: its running minimum and maximum
+    (mu_min, mu_max), and the rates of its continuous changes (steps no faster than
+    `change_rate`, i.e. no reward events), whose median is the robot's drift."""
 
-    def __init__(self) -> None:
+    def __init__(self, change_rate: float = 1.0, keep: int = 500) -> None:
         self.lo, self.hi = np.inf, -np.inf
+        self.change_rate = change_rate
+        self.rates: deque[float] = deque(maxlen=keep)
+        self._last: tuple[float, float] | None = None
 
-    def update(self, v: float) -> None:
+    def update(self, v: float, t: float | None = None) -> None:
         self.lo, self.hi = min(self.lo, v), max(self.hi, v)
+        if t is not None:
+            if self._last is not None and t > self._last[0]:
+                rate = abs(v - self._last[1]) / (t - self._last[0])
+                if 0.0 < rate <= self.change_rate:
+                    self.rates.append(rate)
+            self._last = (t, v)
 
     @property
     def span(self) -> float:
         return self.hi - self.lo if self.hi > self.lo else 0.0
+
+    @property
+    def drift(self) -> float:
+        """Median rate of the continuous changes (0 before any)."""
+        return float(np.median(self.rates)) if self.rates else 0.0
 
 
 class Window:
@@ -63,7 +79,7 @@ class Window:
         self.config = config
         self.derive = derive
         self.frames: deque[Frame] = deque(maxlen=config.window)
-        self.led = Range()
+        self.led = Range(config.change_rate)
         self.first_seen: float | None = None
         self.missed = 0
 
@@ -76,7 +92,7 @@ class Window:
                 return None
             self.first_seen = p.t
         self.missed = 0
-        self.led.update(d.led)
+        self.led.update(d.led, p.t)
         last = self.frames[-1] if self.frames else None
         self.frames.append(Frame(p.t, p, d, self.derive(p, d) if self.derive else None))
         if last is None or p.t - self.first_seen < self.config.calibration_seconds:

@@ -58,21 +58,25 @@ def test_progress_matrix_reads_each_goal_and_marks_what_is_not_seen():
     assert np.isnan(f[1]).all()
 
 
-def test_a_watched_delivery_is_recognised_as_approach_base_and_imported_with_its_reward():
-    imi, strategy = _imitator(), _strategy()
-    n, imported = 40, []
+def _watch(imi: Imitator, strategy: Strategy, n: int = 40) -> list:
+    imported = []
     for k in range(n):
         p, _ = _carry(k, n)
-        own_led = -50.0 - (40.0 if k % 2 else 0.0)  # the imitator's own range: 40, twice D's
+        own_led = -50.0 - 0.02 * k  # the imitator's own well-being drifts at 0.2/s, D's at 0.1/s
         imported += imi.step(p, own_led, lambda: view_of(strategy), GOALS)
-    (ep,) = imported
+    return imported
+
+
+def test_a_watched_delivery_is_recognised_as_approach_base_and_imported_with_its_reward():
+    imi, strategy = _imitator(), _strategy()
+    n = 40
+    (ep,) = _watch(imi, strategy, n)
     assert ep.demonstrator == "d"
     assert ep.actions[-1] == 1, "the carry is explained by the imitator's approach-red skill"
     assert ep.observations[0][0] == 0.0, "D holds the object (judged with the imitator's jaws)"
     r_total = sum(r for r, _ in ep.reward_splits)
-    # D's LED spans 19.99 (-100.38 .. -80.39), all of it the final rise: Eq. 8.29 maps it onto
-    # the imitator's own span of 40
-    assert r_total == pytest.approx(40.0, rel=1e-9)
+    # D's LED rose by 19.99; Eq. 8.29 with the drifts as scales (0.2/s against 0.1/s) doubles it
+    assert r_total == pytest.approx(19.99 * 2.0, rel=1e-6)
     assert sum(ep.durations) == pytest.approx(0.1 * (n - 1))
     st = imi.status()
     assert (st["imitation_attempts"], st["imitation_episodes"]) == (1.0, 1.0)
@@ -80,6 +84,15 @@ def test_a_watched_delivery_is_recognised_as_approach_base_and_imported_with_its
     before = strategy.model.experience.ids().size
     strategy.import_episode(ep.observations, ep.actions, ep.durations, ep.reward_splits, source="imitation:d")
     assert strategy.model.experience.ids().size == before + len(ep.actions) + 1
+
+
+def test_with_the_thesis_ranges_a_small_own_range_shrinks_the_reward():
+    """calibration = "range": Eq. 8.29 with the running min/max. The imitator's own LED spans
+    0.78 (it earned nothing), D's 19.99 (its delivery): the delivery is scaled down to 0.78, below
+    min_reward, and nothing is imported."""
+    imi = _imitator(calibration="range")
+    assert _watch(imi, _strategy()) == []
+    assert imi.status()["imitation_rejected"] >= 1
 
 
 def test_the_chooser_hook_decides_whom_to_imitate_and_no_goal_means_no_attempt():
@@ -90,5 +103,5 @@ def test_the_chooser_hook_decides_whom_to_imitate_and_no_goal_means_no_attempt()
             imi.choose = choose
         for k in range(40):
             p, _ = _carry(k, 40)
-            imi.step(p, -50.0 - 20.0 * (k % 2), lambda: view_of(strategy), goals)
+            imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), goals)
         assert imi.status()["imitation_attempts"] == attempts
