@@ -60,3 +60,15 @@ def test_an_observer_recognises_approach_gap_approach_and_with_a_lift_skill_the_
 def _timeline(rd, robot: str, delivered: float) -> list:
     (entry,) = [e for e in _log(rd, robot) if e["t_end"] >= delivered]
     return entry["timeline"]
+
+
+def test_same_seed_same_recognitions(tmp_path):
+    """Lockstep and one seed: the observers recognise and import exactly the same."""
+    logs = []
+    for name in ("a", "b"):
+        rd = tmp_path / name
+        r = swarm("up", str(CONFIGS / "recognition.toml"), "--sim-seconds", "20", "--seed", "5",
+                  "--run-dir", str(rd), "--quiet")
+        assert r.returncode == 0, r.stderr
+        logs.append({robot: _log(rd, robot) for robot in ("i1", "i2")})
+    assert logs[0] == logs[1] and logs[0]["i2"], "no recognition to compare"
