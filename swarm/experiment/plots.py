@@ -19,6 +19,7 @@ LABELS = {
     "failures": ("grasps lost per episode", "Failures (cf. Figs. 9.16, 9.17)"),
     "experience": ("experience size", "Size of the experience (cf. Figs. 7.2, 8.16)"),
     "regions": ("regions", "Number of regions (cf. Figs. 7.2, 8.17)"),
+    "imitated": ("imported interactions", "Interactions imported by imitation so far (§8.5)"),
     "base_share": ("share of objects", "Objects per base (cf. Figs. 8.14, 8.15, 8.20, 8.21)"),
     "skill_map": ("command", "Commands of the learned skill 'decrease angle(object)' (cf. Fig. 7.5)"),
     "models": ("share of time", "Best prediction model, RBF vs polynomial (cf. §7.4)"),

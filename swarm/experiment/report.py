@@ -28,9 +28,11 @@ SCALARS = [
     ("drops", "grasps lost per run", "failures"),
     ("final_experience", "experience size at the end", "experience"),
     ("final_regions", "regions at the end", "regions"),
+    ("final_imitation_interactions", "interactions imported by imitation", "imitated"),
 ]
 CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
-          "failures": "drops", "experience": "experience", "regions": "regions"}
+          "failures": "drops", "experience": "experience", "regions": "regions",
+          "imitated": "imitation_interactions"}
 
 
 def _read_jsonl(path: Path) -> list[dict]:

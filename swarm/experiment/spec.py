@@ -35,10 +35,10 @@ from swarm import config as cfgmod
 from swarm.errors import ConfigError
 
 METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience",
-           "regions")
+           "regions", "imitated")
 """Metrics an experiment can ask for."""
 PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions",
-         "skill_map", "models")
+         "imitated", "skill_map", "models")
 """Plots an experiment can ask for."""
 _EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "max_sim_seconds",
                     "compare", "metrics", "plots", "description", "max_episode_index"}

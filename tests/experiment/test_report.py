@@ -69,3 +69,23 @@ def test_report_on_synthetic_runs(tmp_path):
 def test_report_needs_an_experiment_directory(tmp_path):
     with pytest.raises(ConfigError, match="not an experiment directory"):
         report.build(tmp_path)
+
+
+def test_imitation_experiment_reports_imported_interactions(tmp_path):
+    exp = spec.load(ROOT / "configs/experiments/ch8_three_bases.toml").with_seeds(2)
+    out = tmp_path / "out"
+    runner.prepare(exp, out)
+    for cond, imported in (("imitation", 30.0), ("alone", None)):
+        for seed in (1, 2):
+            rd = runner.run_path(out, cond, seed)
+            fake_run(rd, [(10.0, "r1", "black"), (30.0, "r1", "red")], 60)
+            extra = {"experience": 50.0, "regions": 4.0}
+            if imported is not None:
+                extra["imitation_interactions"] = imported + seed
+            (rd / "status.jsonl").write_text("".join(
+                json.dumps({"id": r, "t": 25.0, "extra": extra}) + "\n" for r in ("r1", "r2")))
+    s = report.build(out)
+    got = s["conditions"]["imitation"]["metrics"]["final_imitation_interactions"]
+    assert got["mean"] == pytest.approx(31.5) and got["n"] == 2
+    md = (out / "report.md").read_text()
+    assert "interactions imported by imitation" in md and "plots/imitated.png" in md
