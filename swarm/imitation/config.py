@@ -52,8 +52,9 @@ class ImitationConfig:
     the scale is 1; robots that show well-being on other scales are rescaled by their drift.
     Without a drift measured yet the scale is 1."""
     min_reward: float = param(1.0, lo=0.0)
-    """A recognised trace is imported when its approximated rewards sum to at least this in absolute
-    value (§8.5: "the approximated rewards are a valid indicator for the usefulness"; ours)."""
+    """A recognised trace is imported when its approximated transition rewards (Eq. 5.11: the
+    significant changes, not the steady reward rate) sum to at least this in absolute value
+    (§8.5: "the approximated rewards are a valid indicator for the usefulness"; ours)."""
 
     def __post_init__(self) -> None:
         check_fields(self, "imitator")

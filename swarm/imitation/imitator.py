@@ -195,7 +195,7 @@ class Imitator:
         self.log.append(entry)
         for trace in traces:
             ep = episode(rid, trace, obs, times, r, rho)
-            if ep.total_reward >= self.config.min_reward:
+            if ep.transition_reward >= self.config.min_reward:
                 out.append(ep)
                 entry["imported"] += len(ep.actions)
                 self.counters.imported_episodes += 1

@@ -9,8 +9,11 @@ A recognised trace (Eq. 8.28) becomes interactions I = (o, a, d, mu, f, o') of E
   tick, exactly as the imitator's own motivation layer does (`swarm.motivation.split_reward`);
   an interaction sums r and averages rho over its ticks, as the learning controller does;
 - f: false (§8.5: "The failure signals f are all assumed to be false").
-Whether a trace is worth importing is decided from its approximated rewards (§8.5): the sum of
-|r| + |rho| d over its interactions must reach `min_reward` (ours).
+Whether a trace is worth importing is decided from its approximated rewards (§8.5: "if the
+demonstrator did not show any significant change in its overall well-being, it is irrelevant"):
+its transition rewards (the significant changes, Eq. 5.11) must sum to at least `min_reward` in
+absolute value (ours). A trace with reward rates only (the steady drift every robot has) says
+nothing about where rewards are, and is not imported.
 """
 
 from __future__ import annotations
@@ -35,8 +38,13 @@ class ImportedEpisode:
 
     @property
     def total_reward(self) -> float:
-        """Sum of |r| + |rho| d over the interactions (the usefulness test of §8.5)."""
+        """Sum of |r| + |rho| d over the interactions."""
         return float(sum(abs(r) + abs(rho) * d for (r, rho), d in zip(self.reward_splits, self.durations)))
+
+    @property
+    def transition_reward(self) -> float:
+        """Sum of |r| over the interactions: the significant changes (the usefulness test of §8.5)."""
+        return float(sum(abs(r) for r, _ in self.reward_splits))
 
 
 def approximate_motivation(leds: np.ndarray, own_span: float, demonstrator_span: float) -> np.ndarray:

@@ -31,3 +31,4 @@ def test_rewards_follow_eq_5_11_and_are_summed_per_interaction():
     assert (r1, rho1) == pytest.approx((0.0, -0.1), abs=1e-6)
     assert (r2, rho2) == pytest.approx((20.0, -0.2 / 3 * 1.0), abs=1e-6)
     assert ep.total_reward == pytest.approx(0.02 + 20.0 + 0.02, abs=1e-6)
+    assert ep.transition_reward == pytest.approx(20.0)
