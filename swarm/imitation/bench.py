@@ -81,7 +81,7 @@ def bench_imitation(seed: int = 0, *, timer: Callable[[], float], window: int = 
     bases = [f"b{i}" for i in range(skills - 1)]
     goals = [Goal(BoundSkill(_APPROACH, ("object",)), 0.34, 8.0),
              *(Goal(BoundSkill(_APPROACH, (b,)), 0.6, 8.0) for b in bases)]
-    cfg = ImitationConfig(window=window, theta_obs=0.0)
+    cfg = ImitationConfig(window=window, theta_obs=1e-9)
     imi = Imitator(cfg, "me", Body(0.22, 0.12, 0.15), 1.0, lambda p: collect_observation(p, bases, 8.0),
                    lambda p: factored_perception(p))
     view = _view(rng, stored, regions, skills)

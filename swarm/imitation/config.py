@@ -21,7 +21,7 @@ class ImitationConfig:
     longest carry across the §8.6 arena)."""
     k: int = param(3, lo=1, hi=1000, integer=True)
     """k nearest stored observations of Eq. 8.17 (Fig. 8.3 uses 3)."""
-    theta_obs: float = param(0.005, lo=0.0, hi=1.0)
+    theta_obs: float = param(0.005, lo=1e-9, hi=1.0)
     """theta_obs (§8.4.2, Alg. 2): a step whose best vote is below it is not understood (ours)."""
     vote_tolerance: float = param(0.05, lo=0.0, hi=0.5)
     """eps_a of Eq. 8.18: a skill this close to its optimum votes nothing (ours, one for all skills)."""

@@ -24,8 +24,8 @@ import numpy as np
 
 from swarm.imitation.config import ImitationConfig
 from swarm.imitation.integrate import ImportedEpisode, approximate_motivation, episode, tick_rewards
-from swarm.imitation.recognize import StrategyView, recognize, timeline
-from swarm.imitation.transform import demonstrator_view, held_object
+from swarm.imitation.recognize import StrategyView, observation_likelihood, recognize, timeline
+from swarm.imitation.transform import demonstrator_view, held_object, within_sensor
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
 from swarm.protocol import Perception, SeenRobot, SelfState
@@ -54,11 +54,14 @@ class Goal:
 
 @dataclass(frozen=True)
 class Body:
-    """The imitator's own gripper geometry, with which it judges what another robot holds."""
+    """The imitator's own body: the gripper geometry with which it judges what another robot
+    holds, and the sensor with which it judges what the other could see."""
 
     front: float
     depth: float
     half_span: float
+    sensor_range: float = float("inf")
+    fov_deg: float = 360.0
 
 
 @dataclass
@@ -82,7 +85,9 @@ def progress_matrix(goals: Sequence[Goal], percepts: Sequence[Percept]) -> np.nd
     not perceived."""
     keys = {k for g in goals for k in g.skill.keys}
     values = {k: np.array([pc.get(k, np.nan) for pc in percepts], dtype=float) for k in keys}
-    ref = {k: float(v[0]) for k, v in values.items()}
+    # I(t_i): each feature's first perceived value in the window (a "keep" goal needs one)
+    ref = {k: float(v[np.argmax(np.isfinite(v))]) if np.isfinite(v).any() else np.nan
+           for k, v in values.items()}
     out = np.empty((len(percepts), len(goals)))
     with np.errstate(invalid="ignore"):
         for j, g in enumerate(goals):
@@ -151,7 +156,7 @@ class Imitator:
         """I^D of Eq. 8.7, with D's held object judged by the imitator's own body (the imitator
         itself appears in it with LED 0: no Upsilon of ours reads the LED)."""
         b = self.body
-        v = demonstrator_view(p, d, self.robot_id)
+        v = within_sensor(demonstrator_view(p, d, self.robot_id), b.sensor_range, b.fov_deg)
         held = held_object(v, b.front, b.depth, b.half_span)
         if held >= 0:
             v = Perception(v.tick, v.t, SelfState(0.0, 0.0, "holding", False, False, held),
@@ -175,14 +180,17 @@ class Imitator:
         traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k)
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
             last = traces[-1][-1]
-            traces[-1][-1] = replace(last, end=len(frames) - 1)
+            p_end = observation_likelihood(view, obs[-1:], self.config.k)[0]
+            traces[-1][-1] = replace(last, end=len(frames) - 1,
+                                     next_region=int(view.regions[int(np.argmax(p_end))]))
         self.counters.traces += len(traces)
         leds = np.array([f.demonstrator.led for f in frames], dtype=float)
         d = self.windows[rid].led
-        if self.config.calibration == "range":
-            mu_hat = approximate_motivation(leds, self.own.span, d.span)
-        else:
-            mu_hat = approximate_motivation(leds, self.own.drift or 1.0, d.drift or 1.0)
+        own_scale, d_scale = ((self.own.span, d.span) if self.config.calibration == "range"
+                              else (self.own.drift, d.drift))
+        if own_scale <= 0 or d_scale <= 0:  # one of them not measured yet: no rescaling
+            own_scale = d_scale = 1.0
+        mu_hat = approximate_motivation(leds, own_scale, d_scale)
         r, rho = tick_rewards(mu_hat, times, self.threshold_reward)
         out = []
         names = [g.label for g in goals]

@@ -6,8 +6,11 @@ A recognised trace (Eq. 8.28) becomes interactions I = (o, a, d, mu, f, o') of E
   `swarm.motivation.wellbeing`), so mu^D = -LED^D; Eq. 8.29 rescales it to the imitator's own
   range, mu_hat = mu^D (mu^I_max - mu^I_min) / (mu^D_max - mu^D_min), and the reward split of
   Eq. 5.11 turns mu_hat's changes into the transition reward r and the reward rate rho, tick by
-  tick, exactly as the imitator's own motivation layer does (`swarm.motivation.split_reward`);
-  an interaction sums r and averages rho over its ticks, as the learning controller does;
+  tick, with the imitator's own threshold (`swarm.motivation.split_reward`); an interaction sums
+  r and averages rho over its ticks, as the learning controller does. One difference: the
+  imitator cannot know the demonstrator's excitation, so on a jump tick r is the whole fall
+  -Delta mu_hat and rho is 0 (its own layer keeps the known excitation in rho, r = 20 where
+  we get 19.99 for a delivery worth 20 at 0.1/s drift);
 - f: false (§8.5: "The failure signals f are all assumed to be false").
 Whether a trace is worth importing is decided from its approximated rewards (§8.5: "if the
 demonstrator did not show any significant change in its overall well-being, it is irrelevant"):

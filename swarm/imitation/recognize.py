@@ -152,7 +152,8 @@ def recognize(view: StrategyView, obs: np.ndarray, times: np.ndarray, step_votes
     log_p_obs = np.log(np.maximum(observation_likelihood(view, obs, k), P_FLOOR))
     log_t = np.log(np.maximum(view.T, P_FLOOR))
     best_action = step_votes.argmax(axis=1)
-    understood = step_votes.max(axis=1) >= theta_obs
+    best = step_votes.max(axis=1)
+    understood = (best >= theta_obs) & (best > 0)  # a row of zeros explains nothing
     understood[0] = False
     traces: list[list[Step]] = []
     t = 1

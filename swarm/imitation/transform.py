@@ -130,6 +130,22 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
                       robots=tuple(robots), events=())
 
 
+def within_sensor(view: Perception, sensor_range: float, fov_deg: float) -> Perception:
+    """D's view cut to what D could perceive, judged by the imitator's own sensor: objects and
+    robots within `sensor_range` and the field of view; bases within range (as the world shows
+    them)."""
+    half = math.radians(fov_deg) / 2
+
+    def seen(x: float, y: float, fov: bool) -> bool:
+        in_fov = not fov or fov_deg >= 360 or abs(math.atan2(y, x)) <= half
+        return in_fov and math.hypot(x, y) <= sensor_range
+
+    return Perception(view.tick, view.t, view.self_state,
+                      tuple(o for o in view.objects if seen(o.x, o.y, True)),
+                      tuple(b for b in view.bases if seen(b.x, b.y, False)),
+                      tuple(r for r in view.robots if seen(r.x, r.y, True)), view.events)
+
+
 def held_object(view: Perception, front: float, depth: float, half_span: float) -> int:
     """Id of the object between the demonstrator's jaws in its own view, -1 if none.
 

@@ -30,7 +30,8 @@ _LIFT = Skill((ErrorFunction("height", "increase"),))
 
 def body_of(robot: RobotConfig) -> Body:
     m = robot.morphology
-    return Body(front=m.chassis[0] / 2, depth=m.gripper_length, half_span=m.gripper_span / 2)
+    return Body(front=m.chassis[0] / 2, depth=m.gripper_length, half_span=m.gripper_span / 2,
+                sensor_range=robot.sensor.range, fov_deg=robot.sensor.fov)
 
 
 def make_imitator(scenario: Scenario, robot: RobotConfig,

@@ -97,3 +97,17 @@ def test_held_object_is_judged_with_the_imitators_own_gripper():
     v = demonstrator_view(p, d)
     assert held_object(v, front=0.9, depth=0.2, half_span=0.15) == 3
     assert held_object(v, front=0.22, depth=0.12, half_span=0.15) == -1
+
+
+def test_the_demonstrators_view_is_cut_to_what_it_could_see():
+    from swarm.imitation.transform import within_sensor
+
+    p, d = _scene()
+    v = demonstrator_view(p, d, imitator_id="r1")
+    # the object is 1 m ahead of D, the base 1 m to its right, r3 at (1, 2), the imitator at (0, 2)
+    narrow = within_sensor(v, sensor_range=1.5, fov_deg=90.0)
+    assert [o.id for o in narrow.objects] == [3] and [b.id for b in narrow.bases] == ["yellow"]
+    assert narrow.robots == ()
+    short = within_sensor(v, sensor_range=0.5, fov_deg=360.0)
+    assert short.objects == () and short.bases == ()
+    assert within_sensor(v, 10.0, 360.0) == v
