@@ -424,6 +424,49 @@ def _print_report_paths(console, out_dir: Path) -> None:
 # ---------------------------------------------------------------------------- bench
 
 
+@app.command()
+@user_errors
+def imitation(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory of a `swarm up`.")],
+    robot: Annotated[str | None, typer.Option(help="Only this observer.")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Draw the timelines of the last stretch each "
+                                              "observer recognised of --demonstrator (PNG).")] = None,
+    demonstrator: Annotated[str | None, typer.Option(help="Watched robot for --plot (default: the "
+                                                     "one of the newest recognition).")] = None,
+) -> None:
+    """What imitating robots recognised of the others (§8.4): per recognition the watched robot,
+    the time span, the timeline of recognised skills (Figs. 8.7, 8.8) and what was imported."""
+    from rich.console import Console
+
+    from swarm.experiment.recognition import logs
+    from swarm.experiment.recognition import plot as draw
+
+    found = logs(run_dir)
+    if robot is not None:
+        if robot not in found:
+            raise _fail(f"--robot {robot!r}: no imitation log; robots that imitate: "
+                        f"{', '.join(found) or 'none'}")
+        found = {robot: found[robot]}
+    if not found:
+        raise _fail(f"{run_dir}: no robot of this run imitated (imitation = true)")
+    console = Console()
+    for rid, entries in found.items():
+        console.print(f"[bold]{rid}[/]: {len(entries)} recognitions")
+        for e in entries:
+            seen = ", ".join(f"{a:.1f}-{b:.1f} {lab or '?'}" for a, b, lab in e["timeline"])
+            console.print(f"  {e['demonstrator']} {e['t_start']:.1f}-{e['t_end']:.1f} s, "
+                          f"{len(e['traces'])} traces, {e['imported']} imported: {seen}")
+    if plot is not None:
+        newest = max((e for es in found.values() for e in es), key=lambda e: e["t_end"], default=None)
+        who = demonstrator or (newest["demonstrator"] if newest else None)
+        last = {rid: [e for e in es if e["demonstrator"] == who] for rid, es in found.items()}
+        last = {rid: es[-1] for rid, es in last.items() if es}
+        if not last:
+            raise _fail(f"--demonstrator {who!r}: no observer recognised anything of it")
+        draw(plot, last, f"What the observers recognised of {who} (cf. Figs. 8.7, 8.8)")
+        console.print(f"  plot  {plot}")
+
+
 def _counts(text: str) -> list[int]:
     try:
         out = [int(x) for x in text.split(",") if x.strip()]

@@ -86,6 +86,23 @@ def test_bench_imitation_writes_its_figures(tmp_path):
     one_line_error(runner.invoke(app, ["bench", "imitation", "--window", "1"]), "--window")
 
 
+def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):
+    kdir = tmp_path / "knowledge"
+    kdir.mkdir()
+    entry = {"demonstrator": "d", "t_start": 0.1, "t_end": 17.5, "imported": 1,
+             "timeline": [[0.1, 3.5, "approach_object"], [3.5, 8.1, None], [8.1, 17.0, "approach_platform"]],
+             "traces": [[[0.1, 3.5, 0, "approach_object", 0]], [[8.1, 17.5, 0, "approach_platform", 0]]]}
+    (kdir / "i1.json").write_text(json.dumps({"robot": "i1", "controller": {"imitation": {"log": [entry]}}}))
+    (kdir / "d.json").write_text(json.dumps({"robot": "d", "controller": None}))
+    png = tmp_path / "t.png"
+    result = runner.invoke(app, ["imitation", str(tmp_path), "--plot", str(png)])
+    assert result.exit_code == 0, result.output
+    assert "i1: 1 recognitions" in result.output and "3.5-8.1 ?" in result.output
+    assert png.stat().st_size > 1000
+    one_line_error(runner.invoke(app, ["imitation", str(tmp_path), "--robot", "d"]), "--robot 'd'")
+    one_line_error(runner.invoke(app, ["imitation", str(tmp_path / "nope")]), "no knowledge/")
+
+
 def test_run_dir_with_a_run_is_refused(tmp_path):
     (tmp_path / "events.jsonl").write_text("")
     one_line_error(runner.invoke(app, ["up", str(CONFIGS / "ctf1.toml"), "--run-dir",

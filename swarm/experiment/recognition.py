@@ -1,0 +1,60 @@
+"""What imitating robots recognised, from a run's knowledge checkpoints (§8.4.3, Figs. 8.7, 8.8).
+
+Every imitating robot keeps a log of its last recognitions in `knowledge/<id>.json`
+("imitation" -> "log"): the watched robot, the time span, the timeline of best-voted skills
+(None where no skill explained the step) and the recognised traces. `logs` reads them; `plot`
+draws the timelines of one demonstrator's stretch as the thesis' figures do, one row per
+observer, a coloured bar per recognised skill and light grey where nothing was understood.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from swarm.errors import SwarmError
+
+
+def logs(run_dir: Path) -> dict[str, list[dict]]:
+    """Recognition logs per robot id, of every robot in the run that imitated."""
+    kdir = Path(run_dir) / "knowledge"
+    if not kdir.is_dir():
+        raise SwarmError(f"{run_dir}: no knowledge/ directory; give the run directory of a `swarm up`")
+    out = {}
+    for f in sorted(kdir.glob("*.json")):
+        try:
+            data = json.loads(f.read_text())
+        except (OSError, json.JSONDecodeError) as e:
+            raise SwarmError(f"{f}: unreadable knowledge checkpoint ({e})") from None
+        imitation = (data.get("controller") or {}).get("imitation")
+        if imitation is not None:
+            out[data.get("robot", f.stem)] = list(imitation.get("log", []))
+    return out
+
+
+def plot(path: Path, entries: dict[str, dict], title: str) -> Path:
+    """One row per observer (entries: observer id -> one log entry), Figs. 8.7/8.8 style."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = sorted({lab for e in entries.values() for _, _, lab in e["timeline"] if lab})
+    colours = {lab: plt.get_cmap("tab10")(i % 10) for i, lab in enumerate(labels)}
+    fig, ax = plt.subplots(figsize=(8.0, 1.2 + 0.6 * len(entries)), dpi=90)
+    for row, (_, e) in enumerate(sorted(entries.items())):
+        for a, b, lab in e["timeline"]:
+            ax.broken_barh([(a, max(b - a, 0.05))], (row - 0.35, 0.7),
+                           color=colours[lab] if lab else "0.88")
+    ax.set_yticks(range(len(entries)), sorted(entries))
+    ax.set_xlabel("simulated time (s)")
+    ax.set_title(title, fontsize=10)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colours[lab]) for lab in labels]
+    handles.append(plt.Rectangle((0, 0), 1, 1, color="0.88"))
+    ax.legend(handles, [*labels, "not understood"], fontsize=7, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+    return path
