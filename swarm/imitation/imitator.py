@@ -80,6 +80,13 @@ class Counters:
     """Imported interactions per demonstrator id."""
 
 
+def deictic_ids(view: Perception) -> tuple[int, int]:
+    """Ids of the nearest free object ("object" of I_a) and of the held one ("held"), -1 if none."""
+    held = view.self_state.holding
+    free = [(o.x * o.x + o.y * o.y, o.id) for o in view.objects if o.id != held]
+    return (min(free)[1] if free else -1, held)
+
+
 def progress_matrix(goals: Sequence[Goal], percepts: Sequence[Percept]) -> np.ndarray:
     """f_p^a(o_first, o_t) for every observation and goal (N, A); nan where a goal's features are
     not perceived."""
@@ -163,20 +170,30 @@ class Imitator:
                            v.objects, v.bases, v.robots, ())
         return v
 
-    def _derive(self, p: Perception, d: SeenRobot) -> tuple[np.ndarray, Percept]:
+    def _derive(self, p: Perception, d: SeenRobot) -> tuple[np.ndarray, Percept, tuple[int, int]]:
         """What recognition needs of a frame, computed once when it arrives: O^D's entry
-        (Upsilon_s of D's view, Eq. 8.8) and D's I_a for the votes."""
+        (Upsilon_s of D's view, Eq. 8.8), D's I_a for the votes, and which objects are D's
+        "object" (nearest free one) and "held" one."""
         v = self.demonstrator_view(p, d)
-        return np.asarray(self.observe(v), dtype=float), self.percept(v)
+        return np.asarray(self.observe(v), dtype=float), self.percept(v), deictic_ids(v)
 
     def understand(self, rid: str, frames: Sequence[Frame], view: StrategyView,
                    goals: Sequence[Goal]) -> list[ImportedEpisode]:
         """Recognise one stretch of `rid` and turn its traces into episodes worth importing."""
         derived = [f.derived if f.derived is not None else self._derive(f.perception, f.demonstrator)
                    for f in frames]
-        obs = np.array([o for o, _ in derived], dtype=float)
+        obs = np.array([o for o, _, _ in derived], dtype=float)
         times = np.array([f.t for f in frames], dtype=float)
-        step_votes = votes(progress_matrix(goals, [pc for _, pc in derived]), self.config.vote_tolerance)
+        step_votes = votes(progress_matrix(goals, [pc for _, pc, _ in derived]), self.config.vote_tolerance)
+        # a step in which "object" or "held" became another object is no progress of a skill bound
+        # to it: when D delivers, the released object becomes its nearest one, 2 m -> 0.3 m in a
+        # tick, and "approach object" would take the delivery's reward (measured in ctf3)
+        ids = np.array([i for _, _, i in derived], dtype=np.int64).reshape(-1, 2)
+        for col, name in ((0, "object"), (1, "held")):
+            changed = np.flatnonzero(ids[1:, col] != ids[:-1, col]) + 1
+            bound = [j for j, g in enumerate(goals) if name in g.skill.objects]
+            if len(changed) and bound:
+                step_votes[np.ix_(changed, bound)] = 0.0
         traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k)
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
             last = traces[-1][-1]

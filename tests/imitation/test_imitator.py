@@ -105,3 +105,28 @@ def test_the_chooser_hook_decides_whom_to_imitate_and_no_goal_means_no_attempt()
             p, _ = _carry(k, 40)
             imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), goals)
         assert imi.status()["imitation_attempts"] == attempts
+
+
+def _deliver(k: int, n: int) -> tuple[Perception, SeenRobot]:
+    """As `_carry`, but D stops at the base (y = 3.0, within C_s of red) from tick 36, and at the
+    last tick it delivers: the ball leaves its jaws and lies 1 m ahead, nearer than the other
+    object (8) that was D's nearest free one all along."""
+    y = 3.0 * min(k, 36) / 36
+    last = k == n - 1
+    led = -100.0 - 0.01 * k + (20.0 if last else 0.0)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + (1.0 if last else 0.28), 0.09, 0.0)
+    other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, -2.0, -2.0, 0.09, 0.0)
+    p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
+                   bases=(SeenBase("red", 3.0, 3.5, 0.6),), robots=(d,))
+    return p, d
+
+
+def test_the_delivery_reward_goes_to_the_carrying_skill_not_to_a_new_nearest_object():
+    imi, strategy = _imitator(), _strategy()
+    imported = []
+    for k in range(40):
+        p, _ = _deliver(k, 40)
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), GOALS)
+    rewarded = [(ep.actions[i], r) for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
+    assert rewarded and all(a == 1 for a, _ in rewarded), rewarded
