@@ -102,7 +102,8 @@ def bench_imitation(seed: int = 0, *, timer: Callable[[], float], window: int = 
         whole.append(timer() - t0)
         obs = np.array([o for o, _, _ in (f.derived for f in frames)])
         times = np.array([f.t for f in frames])
-        v = votes(progress_matrix(goals, [pc for _, pc, _ in (f.derived for f in frames)]), cfg.vote_tolerance)
+        percepts = [pc for _, pc, _ in (f.derived for f in frames)]
+        v = votes(progress_matrix(goals, percepts), cfg.vote_tolerance)
         t0 = timer()
         tr = recognize(view, obs, times, v, cfg.theta_obs, cfg.k)
         alone.append(timer() - t0)
