@@ -371,6 +371,13 @@ def _check(sc: Scenario) -> None:
             raise ConfigError(
                 f"robots.{r.id}.target_base: {r.target_base!r} is not allowed; "
                 f"use one of {' | '.join(allowed)}")
+    for r in sc.robots:
+        if r.imitation and r.controller == "scripted":
+            raise ConfigError(f"robots.{r.id}.imitation: true needs controller = \"learning\" or "
+                              "\"observer\" (a scripted robot has no strategy to learn from it)")
+        if r.controller == "observer" and r.skills == "learned":
+            raise ConfigError(f"robots.{r.id}.skills: \"learned\" is not allowed with controller = "
+                              "\"observer\" (an observer never moves, so it cannot babble); use \"scripted\"")
     sx, sy = sc.world.arena.size
     if not (0.5 <= sx <= 200 and 0.5 <= sy <= 200):
         raise ConfigError(f"world.arena.size: {sc.world.arena.size!r} is out of range; "

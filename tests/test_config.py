@@ -112,3 +112,17 @@ def test_strings_survive_the_resolved_config(tmp_path):
     path = tmp_path / "r.toml"
     path.write_text(config.dumps_toml(config.to_dict(sc)))
     assert config.load(path) == sc
+
+
+@pytest.mark.parametrize("robot, key", [
+    ('controller = "scripted"\nimitation = true', "robots.r1.imitation"),
+    ('controller = "observer"\nskills = "learned"', "robots.r1.skills"),
+])
+def test_imitation_settings_that_cannot_work_fail_at_start(tmp_path, robot, key):
+    from swarm.config import load
+
+    text = (Path(__file__).parent.parent / "configs" / "ctf1.toml").read_text()
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text.replace('controller = "scripted"', robot))
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        load(cfg)
