@@ -105,7 +105,7 @@ def bench_imitation(seed: int = 0, *, timer: Callable[[], float], window: int = 
         percepts = [pc for _, pc, _ in (f.derived for f in frames)]
         v = votes(progress_matrix(goals, percepts), cfg.vote_tolerance)
         t0 = timer()
-        tr = recognize(view, obs, times, v, cfg.theta_obs, cfg.k)
+        tr = recognize(view, obs, times, v, cfg.theta_obs, cfg.k, cfg.min_trace_steps)
         alone.append(timer() - t0)
         traces.append(sum(len(t) for t in tr))
     ms = 1e3 * np.array(whole)

@@ -37,6 +37,12 @@ class ImitationConfig:
     be imitated (§8.5: "an initial calibration phase where ... only observation is allowed")."""
     min_steps: int = param(5, lo=2, hi=100_000, integer=True)
     """Shortest stretch, in observations, worth recognising (ours)."""
+    min_trace_steps: int = param(2, lo=1, hi=100_000, integer=True)
+    """Fewest understood steps that make a trace (Eq. 8.25; ours). A single step that a skill
+    happens to vote for is noise: at a delivery D stands still at the base (no skill progresses)
+    and in the tick of the reward it moved a few cm towards another object; with 1 that tick
+    became a 0.1-s "approach object" that took the black base's 10,000 (measured, ctf3 seed 2:
+    every black delivery r1 and r2 imported in 400 s)."""
     max_gap: int = param(5, lo=0, hi=100_000, integer=True)
     """Ticks a demonstrator may be out of view before its window is cleared (ours)."""
     tail_steps: int = param(10, lo=0, hi=100_000, integer=True)

@@ -194,7 +194,8 @@ class Imitator:
             bound = [j for j, g in enumerate(goals) if name in g.skill.objects]
             if len(changed) and bound:
                 step_votes[np.ix_(changed, bound)] = 0.0
-        traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k)
+        traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k,
+                           self.config.min_trace_steps)
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
             last = traces[-1][-1]
             p_end = observation_likelihood(view, obs[-1:], self.config.k)[0]

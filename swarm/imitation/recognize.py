@@ -115,13 +115,20 @@ def _viterbi(log_p_obs: np.ndarray, log_t: np.ndarray, best_action: np.ndarray,
 
 
 def _retrieve(v_end: np.ndarray, phi: np.ndarray, start: int, end: int,
-              step_votes: np.ndarray, times: np.ndarray, regions: Sequence[int]) -> list[Step]:
-    """Alg. 3: back-trace the best path from the best final region, condense it into runs."""
+              step_votes: np.ndarray, times: np.ndarray, regions: Sequence[int],
+              min_steps: int = 1) -> list[Step]:
+    """Alg. 3: back-trace the best path from the best final region, condense it into runs of at
+    least `min_steps` steps (the first run may be shorter)."""
     path = np.empty(end - start + 1, dtype=np.intp)
     path[-1] = int(np.argmax(v_end))
     for t in range(end, start, -1):
         path[t - start - 1] = phi[t - start, path[t - start]]
     changes = [0] + [i for i in range(1, len(path)) if path[i] != path[i - 1]]
+    # a run of fewer than min_steps steps after the first joins the run before it (ours): the
+    # tick of a delivery is often a new region (no longer holding), and as a run of its own it
+    # became a 0.1-s interaction that took the delivery's reward from the carry
+    changes = [c for j, c in enumerate(changes)
+               if j == 0 or (changes[j + 1] if j + 1 < len(changes) else len(path) - 1) - c >= min_steps]
     steps = []
     for j, c in enumerate(changes):
         a, b = start + c, (start + changes[j + 1]) if j + 1 < len(changes) else end
@@ -133,12 +140,14 @@ def _retrieve(v_end: np.ndarray, phi: np.ndarray, start: int, end: int,
 
 
 def recognize(view: StrategyView, obs: np.ndarray, times: np.ndarray, step_votes: np.ndarray,
-              theta_obs: float, k: int = 5) -> list[list[Step]]:
+              theta_obs: float, k: int = 5, min_steps: int = 1) -> list[list[Step]]:
     """Alg. 2: the understood state transitions of an observed episode, as separate traces.
 
     A step whose best vote is below theta_obs is not understood; it ends the current trace
-    (Eq. 8.25) and recognition restarts at the next step that is understood again. Traces of a
-    single observation are dropped (they contain no transition)."""
+    (Eq. 8.25) and recognition restarts at the next step that is understood again. A stretch of
+    fewer than `min_steps` understood steps is no trace (one observation contains no transition;
+    ours: the caller may ask for more, a lone voted step being noise), and a run of one region
+    shorter than `min_steps` steps joins the run before it (`_retrieve`)."""
     obs = np.atleast_2d(np.asarray(obs, dtype=float))
     times = np.asarray(times, dtype=float)
     step_votes = np.asarray(step_votes, dtype=float)
@@ -165,10 +174,11 @@ def recognize(view: StrategyView, obs: np.ndarray, times: np.ndarray, step_votes
         end = t
         while end + 1 < n and understood[end + 1]:
             end += 1
-        v_end, phi = _viterbi(log_p_obs, log_t, best_action, start, end)
-        trace = _retrieve(v_end, phi, start, end, step_votes, times, view.regions)
-        if trace:
-            traces.append(trace)
+        if end - start >= min_steps:
+            v_end, phi = _viterbi(log_p_obs, log_t, best_action, start, end)
+            trace = _retrieve(v_end, phi, start, end, step_votes, times, view.regions, min_steps)
+            if trace:
+                traces.append(trace)
         t = end + 1
     return traces
 

@@ -130,3 +130,31 @@ def test_the_delivery_reward_goes_to_the_carrying_skill_not_to_a_new_nearest_obj
         imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), GOALS)
     rewarded = [(ep.actions[i], r) for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
     assert rewarded and all(a == 1 for a, _ in rewarded), rewarded
+
+
+def _deliver_standing(k: int, n: int) -> tuple[Perception, SeenRobot]:
+    """D reaches the red base at tick 36 and stands there, the ball still in its jaws; in the last
+    tick it delivers and rolls 5 cm back, towards the other object (its nearest free one): one
+    step that "approach object" votes for, with the reward in it (seen in ctf3)."""
+    y = 3.0 * min(k, 36) / 36 - (0.05 if k == n - 1 else 0.0)
+    led = -100.0 - 0.01 * k + (20.0 if k == n - 1 else 0.0)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + 0.28, 0.09, 0.0)
+    other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, -3.0, 0.09, 0.0)
+    p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
+                   bases=(SeenBase("red", 3.0, 3.5, 0.6),), robots=(d,))
+    return p, d
+
+
+@pytest.mark.parametrize("min_trace_steps, rewarded_action", [(1, 0), (2, 1)])
+def test_a_lone_voted_step_at_the_delivery_does_not_take_its_reward(min_trace_steps, rewarded_action):
+    """With traces of one step (min_trace_steps = 1) the delivery tick becomes "approach object"
+    and takes the reward; by default that step is noise and the reward goes, through the tail,
+    to the carry."""
+    imi, strategy = _imitator(min_trace_steps=min_trace_steps), _strategy()
+    imported = []
+    for k in range(40):
+        p, _ = _deliver_standing(k, 40)
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), GOALS)
+    rewarded = [ep.actions[i] for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
+    assert rewarded == [rewarded_action]

@@ -71,6 +71,27 @@ def test_an_unexplainable_stretch_splits_the_result_into_two_traces():
     assert [(s.start, s.end, s.region, s.action, s.next_region) for s in second] == [(5, 8, 11, 1, 12)]
 
 
+def test_a_lone_voted_step_is_no_trace_when_traces_need_two_steps():
+    """Steps 4-7 are not understood and step 8 alone is: with min_steps = 2 it is noise."""
+    x, times, v = _episode()
+    v[4:8] = 0.05
+    assert len(recognize(_view(), x, times, v, theta_obs=0.3, k=3)) == 2
+    (only,) = recognize(_view(), x, times, v, theta_obs=0.3, k=3, min_steps=2)
+    assert [(s.start, s.end) for s in only] == [(0, 3)]
+
+
+def test_a_region_run_of_one_step_at_the_end_joins_the_interaction_before_it():
+    """Path s0 s0 s0 s1 s1 s1 s1 s2 s2: the last run is one step (as when D's region changes in
+    the tick before its reward). With min_steps = 2 the step into s2 is part of the carry."""
+    _, times, v = _episode()
+    x = np.array([0, 0, 0, 5, 5, 5, 5, 10, 10], dtype=float)[:, None]
+    (trace,) = recognize(_view(), x, times, v, theta_obs=0.3, k=3)
+    assert [(s.start, s.end, s.next_region) for s in trace] == [(0, 3, 11), (3, 7, 12), (7, 8, 12)]
+    (trace,) = recognize(_view(), x, times, v, theta_obs=0.3, k=3, min_steps=2)
+    assert [(s.start, s.end, s.region, s.action, s.next_region) for s in trace] == [
+        (0, 3, 10, 0, 11), (3, 8, 11, 1, 12)]
+
+
 def test_nothing_understood_gives_no_trace_and_bad_shapes_are_named():
     x, times, v = _episode()
     assert recognize(_view(), x, times, np.zeros_like(v), theta_obs=0.3) == []
