@@ -211,7 +211,8 @@ def unconnected(names: Sequence[str], rows: np.ndarray) -> AffordanceNetwork:
     known = ~np.isnan(rows)
     p = ((rows == 1) & known).sum(axis=0) + 1.0
     p = p / (known.sum(axis=0) + 2.0)
-    return AffordanceNetwork(tuple(names), {n: () for n in names}, {n: np.array([p[i]]) for i, n in enumerate(names)})
+    return AffordanceNetwork(tuple(names), {n: () for n in names},
+                             {n: np.array([p[i]]) for i, n in enumerate(names)})
 
 
 def observed_bic(network: AffordanceNetwork, rows: np.ndarray) -> float:
@@ -262,8 +263,8 @@ def learn_network(names: Sequence[str], rows: np.ndarray, max_iter: int = 20,
         w = expected_counts(start, complete)
         patterns = all_assignments(len(names))
         parents = _structure(names, patterns, w, start)
-        other, it = _em(names, rows, AffordanceNetwork(names, parents, _parameters(names, parents, patterns, w)),
-                        max_iter, tol)
+        second = AffordanceNetwork(names, parents, _parameters(names, parents, patterns, w))
+        other, it = _em(names, rows, second, max_iter, tol)
         iterations += it
         if observed_bic(other, rows) > observed_bic(best, rows) + 1e-9:
             best = other

@@ -67,12 +67,12 @@ def test_a_strong_dependency_is_found_and_parameters_are_conditional():
     rng = np.random.default_rng(3)
     a = rng.random(300) < 0.5
     b = np.where(rng.random(300) < 0.9, a, ~a)
-    net, it = learn_network(("A", "B"), np.stack([a, b], axis=1).astype(float))
+    rows = np.stack([a, b], axis=1).astype(float)
+    net, it = learn_network(("A", "B"), rows)
     assert len(net.edges) == 1 and it >= 1
     child = next(v for _, v in net.edges)
     assert net.p_true[child][1] > 0.8 > 0.2 > net.p_true[child][0]
-    assert observed_bic(net, np.stack([a, b], axis=1).astype(float)) > observed_bic(
-        unconnected(("A", "B"), np.stack([a, b], axis=1).astype(float)), np.stack([a, b], axis=1).astype(float))
+    assert observed_bic(net, rows) > observed_bic(unconnected(("A", "B"), rows), rows)
 
 
 def test_bad_rows_are_named_and_a_network_round_trips():
