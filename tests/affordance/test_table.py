@@ -65,7 +65,7 @@ def test_objects_without_groups_stay_one_cluster():
     assert set(cluster_objects(object_features(same))) == {0}
     for seed in range(8):
         rng = np.random.default_rng(seed)
-        spread = [SeenObject(i, "cube", *rng.uniform([0.04, 0.17, 1.0, 0.5], [0.24, 0.2, 5.0, 1.0]), 0, 0, 0, 0)
-                  for i in range(40)]
+        lo, hi = [0.04, 0.17, 1.0, 0.5], [0.24, 0.2, 5.0, 1.0]
+        spread = [SeenObject(i, "cube", *rng.uniform(lo, hi), 0, 0, 0, 0) for i in range(40)]
         assert set(cluster_objects(object_features(spread))) == {0}
     assert list(cluster_objects(object_features(same[:2]))) == [0, 0]
