@@ -653,6 +653,44 @@ def bench_imitation(
         json_file.write_text(json.dumps(r, indent=2))
 
 
+@bench_app.command("affordance")
+@user_errors
+def bench_affordance(
+    rows: Annotated[list[int] | None,
+                    typer.Option("--rows", help="Object rows per network (repeat).")] = None,
+    unknown: Annotated[float, typer.Option(help="Fraction of values unknown (⊥).")] = 0.2,
+    reps: Annotated[int, typer.Option(help="Networks learned per size.")] = 5,
+    seed: Annotated[int, typer.Option(help="Seed of the workload.")] = 0,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """Cost of learning one affordance network by structural EM (§9.5) and of D_AN (Eq. 9.29)."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.affordance.bench import bench_affordance as run
+
+    sizes = rows or [100, 500]
+    if min(sizes) < 1:
+        raise _fail(f"--rows must be at least 1, got {min(sizes)}")
+    if not 0.0 <= unknown < 1.0:
+        raise _fail(f"--unknown must lie in [0, 1), got {unknown}")
+    if reps < 1:
+        raise _fail(f"--reps must be at least 1, got {reps}")
+    r = run(seed, timer=time.perf_counter, sizes=sizes, unknown=unknown, reps=reps)
+    t = Table(title=f"affordance: learn one network ({unknown:.0%} unknown), D_AN between two")
+    for col in ("object rows", "median ms", "max ms", "EM iterations"):
+        t.add_column(col, justify="right")
+    for row in r["learn"]:
+        t.add_row(str(row["rows"]), f"{row['median_ms']:.0f}", f"{row['max_ms']:.0f}",
+                  f"{row['iterations_median']:.0f}")
+    Console().print(t)
+    Console().print(f"D_AN between two networks: {r['d_an_us']:.1f} us")
+    if json_file:
+        json_file.write_text(json.dumps(r, indent=2))
+
+
 def main() -> None:
     """Console-script entry point."""
     app(prog_name="swarm")

@@ -86,6 +86,18 @@ def test_bench_imitation_writes_its_figures(tmp_path):
     one_line_error(runner.invoke(app, ["bench", "imitation", "--window", "1"]), "--window")
 
 
+def test_bench_affordance_writes_its_figures(tmp_path):
+    out = tmp_path / "affordance.json"
+    result = runner.invoke(app, ["bench", "affordance", "--rows", "50", "--rows", "100", "--reps", "2",
+                                 "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    figures = json.loads(out.read_text())
+    assert [r["rows"] for r in figures["learn"]] == [50, 100]
+    assert all(r["median_ms"] > 0 and r["iterations_median"] >= 1 for r in figures["learn"])
+    assert figures["d_an_us"] > 0
+    one_line_error(runner.invoke(app, ["bench", "affordance", "--unknown", "1.5"]), "--unknown")
+
+
 def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):
     kdir = tmp_path / "knowledge"
     kdir.mkdir()

@@ -14,10 +14,11 @@ are learned together from incomplete data. pgmpy has the pieces but not the loop
   structure score: pgmpy's BIC reads unweighted rows, ours computes the same score from the
   weights). Up to `EXACT_UP_TO` affordances the search is exact over orderings (`_structure`
   says why); beyond, pgmpy's hill climbing from the current structure.
-- M-step 2, parameters: pgmpy's `DiscreteBayesianEstimator` on the weighted assignments with the K2 prior
-  (one pseudo-count per state). Why K2: it reproduces the thesis' numbers — Fig. 9.5 has
-  P(A_1) = 0.6 "instead of 2/3" for two T of three objects, (2 + 1) / (3 + 2); Fig. 9.9's 0.17 and
-  0.60 are 1/6 and 3/5.
+- M-step 2, parameters: the K2 posterior means (one pseudo-count per state) on the expected
+  counts, in closed form; pgmpy's `DiscreteBayesianEstimator` gives the same numbers, slower
+  (`pgmpy_parameters`, held equal by a test). Why K2: it reproduces the thesis' numbers —
+  Fig. 9.5 has P(A_1) = 0.6 "instead of 2/3" for two T of three objects, (2 + 1) / (3 + 2);
+  Fig. 9.9's 0.17 and 0.60 are 1/6 and 3/5.
 - Repeat until the structure is unchanged and no parameter moves more than `tol` (ours), at most
   `max_iter` times.
 - Starts (ours): EM runs twice, from the network without edges (K2 marginals of the known
@@ -114,23 +115,28 @@ def expected_counts(network: AffordanceNetwork, rows: np.ndarray) -> np.ndarray:
     return (w / w.sum(axis=1, keepdims=True)).sum(axis=0)
 
 
+def local_bic(patterns: np.ndarray, weights: np.ndarray, i: int, parents: Sequence[int]) -> float:
+    """BIC of node i with `parents` (column indices) on expected counts: the weighted
+    log-likelihood minus (log N / 2) times its 2^|parents| free parameters."""
+    counts = np.zeros((2, 2 ** len(parents)))
+    np.add.at(counts, (patterns[:, i], combination_index(patterns[:, list(parents)])), weights)
+    totals = counts.sum(axis=0, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ll = np.where(counts > 0, counts * np.log(counts / totals), 0.0).sum()
+    return float(ll - 0.5 * np.log(max(weights.sum(), 1.0)) * counts.shape[1])
+
+
 def _expected_bic(names: Sequence[str], patterns: np.ndarray, weights: np.ndarray):
-    """BIC on expected counts as a pgmpy structure score (module docstring)."""
+    """`local_bic` as a pgmpy structure score, for pgmpy's hill climbing (module docstring)."""
     import pandas as pd
     from pgmpy.structure_score import BIC
 
+    col = {n: i for i, n in enumerate(names)}
+
     class ExpectedBIC(BIC):
         def _local_score(self, variable: str, parents: tuple[str, ...]) -> float:
-            i = col[variable]
-            counts = np.zeros((2, 2 ** len(parents)))
-            np.add.at(counts, (patterns[:, i], combination_index(patterns[:, [col[u] for u in parents]])),
-                      weights)
-            totals = counts.sum(axis=0, keepdims=True)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                ll = np.where(counts > 0, counts * np.log(counts / totals), 0.0).sum()
-            return float(ll - 0.5 * np.log(max(weights.sum(), 1.0)) * counts.shape[1])
+            return local_bic(patterns, weights, col[variable], [col[u] for u in parents])
 
-    col = {n: i for i, n in enumerate(names)}
     frame = pd.DataFrame(patterns, columns=list(names))
     return ExpectedBIC(frame, state_names={n: [0, 1] for n in names}), frame
 
@@ -144,24 +150,32 @@ def _structure(names: Sequence[str], patterns: np.ndarray, weights: np.ndarray,
     """M-step 1: the structure with the best BIC on the expected counts.
 
     For up to `EXACT_UP_TO` affordances exactly: for every ordering each node takes its best
-    parent set among the nodes before it (local scores from pgmpy's score interface, cached), and
-    the best ordering wins (ties: the first in `itertools.permutations` order, fewer parents
-    first). Why not pgmpy's hill climbing here: from the empty graph it adds a v-structure's
-    edges the wrong way round and then needs an extra edge — on A1 -> A3 <- A2, A3 -> A4 with
-    200 complete rows it found the network 7 times in 20 (measured). Above `EXACT_UP_TO`,
+    parent set among the nodes before it (`local_bic`, cached; the score pgmpy's hill climbing
+    gets), and the best ordering wins (ties: the first in `itertools.permutations` order, fewer
+    parents first). Why not pgmpy's hill climbing here: from the empty graph it adds a
+    v-structure's edges the wrong way round and then needs an extra edge — on A1 -> A3 <- A2,
+    A3 -> A4 with 200 complete rows it found the network 7 times in 20 (measured). Above
+    `EXACT_UP_TO`,
     pgmpy's `HillClimbSearch` from the current structure."""
-    score, frame = _expected_bic(names, patterns, weights)
     order = {n: i for i, n in enumerate(names)}
     if len(names) > EXACT_UP_TO:
         from pgmpy.base import DAG
         from pgmpy.causal_discovery import HillClimbSearch
 
+        score, frame = _expected_bic(names, patterns, weights)
         dag = DAG()
         dag.add_nodes_from(names)
         dag.add_edges_from(sorted(start.edges))
         search = HillClimbSearch(scoring_method=score, start_dag=dag, return_type="dag", show_progress=False)
         graph = search.fit(frame).causal_graph_
         return {n: tuple(sorted(graph.predecessors(n), key=order.__getitem__)) for n in names}
+    cache: dict[tuple[str, tuple[str, ...]], float] = {}
+
+    def score(n: str, sub: tuple[str, ...]) -> float:
+        if (n, sub) not in cache:
+            cache[(n, sub)] = local_bic(patterns, weights, order[n], [order[u] for u in sub])
+        return cache[(n, sub)]
+
     best_total, best = -np.inf, {}
     for perm in itertools.permutations(names):
         total, parents = 0.0, {}
@@ -169,7 +183,7 @@ def _structure(names: Sequence[str], patterns: np.ndarray, weights: np.ndarray,
             candidates = sorted(perm[:i], key=order.__getitem__)
             subsets = (tuple(c) for r in range(len(candidates) + 1)
                        for c in itertools.combinations(candidates, r))
-            local, pa = max(((score.local_score(n, sub), sub) for sub in subsets),
+            local, pa = max(((score(n, sub), sub) for sub in subsets),
                             key=lambda t: (t[0], -len(t[1])))
             total += local
             parents[n] = pa
@@ -180,7 +194,24 @@ def _structure(names: Sequence[str], patterns: np.ndarray, weights: np.ndarray,
 
 def _parameters(names: Sequence[str], parents: Mapping[str, tuple[str, ...]], patterns: np.ndarray,
                 weights: np.ndarray) -> dict[str, np.ndarray]:
-    """M-step 2: pgmpy's DiscreteBayesianEstimator, K2 prior, on the weighted assignments."""
+    """M-step 2: the K2 posterior means (n_T + 1) / (n + 2) from the expected counts, per event
+    combination of the parents — what pgmpy's `DiscreteBayesianEstimator(prior_type="K2")` gives
+    on the weighted assignments (`pgmpy_parameters`; a test holds them equal). Closed form here:
+    pgmpy's estimator took 75 ms per EM iteration on 16 weighted rows, 80 % of a learning
+    (measured with an experiment running beside it)."""
+    col = {n: i for i, n in enumerate(names)}
+    out = {}
+    for n in names:
+        pa = [col[u] for u in parents[n]]
+        counts = np.zeros((2, 2 ** len(pa)))
+        np.add.at(counts, (patterns[:, col[n]], combination_index(patterns[:, pa])), weights)
+        out[n] = (counts[1] + 1.0) / (counts.sum(axis=0) + 2.0)
+    return out
+
+
+def pgmpy_parameters(names: Sequence[str], parents: Mapping[str, tuple[str, ...]], patterns: np.ndarray,
+                     weights: np.ndarray) -> dict[str, np.ndarray]:
+    """The same M-step by pgmpy's `DiscreteBayesianEstimator` (K2 prior, weighted rows)."""
     import pandas as pd
     from pgmpy.models import DiscreteBayesianNetwork
     from pgmpy.parameter_estimator import DiscreteBayesianEstimator
@@ -195,12 +226,10 @@ def _parameters(names: Sequence[str], parents: Mapping[str, tuple[str, ...]], pa
     for n in names:
         cpd = cpds[n]
         evidence = list(cpd.variables[1:])
-        values = cpd.get_values()  # (2, prod(evidence)), columns in product order of `evidence`
-        row = values[list(cpd.state_names[n]).index(1)]
-        if evidence != list(parents[n]):  # reorder columns to our parent order
-            ev_states = all_assignments(len(evidence))
+        row = cpd.get_values()[list(cpd.state_names[n]).index(1)]  # columns in product order of evidence
+        if evidence != list(parents[n]):
             pos = [evidence.index(u) for u in parents[n]]
-            row = row[np.argsort(combination_index(ev_states[:, pos]))]
+            row = row[np.argsort(combination_index(all_assignments(len(evidence))[:, pos]))]
         out[n] = np.asarray(row, dtype=float)
     return out
 

@@ -7,11 +7,14 @@ import pytest
 
 from swarm.affordance.network import (
     AffordanceNetwork,
+    all_assignments,
     expected_counts,
     learn_network,
     observed_bic,
+    pgmpy_parameters,
     unconnected,
 )
+from swarm.affordance.network import _parameters as closed_form_parameters
 
 NAMES = ("seizable", "liftable", "pushable", "pullable")
 TRUE = {("seizable", "pushable"), ("liftable", "pushable"), ("pushable", "pullable")}
@@ -88,3 +91,17 @@ def test_bad_rows_are_named_and_a_network_round_trips():
         np.testing.assert_allclose(back.p_true[n], net.p_true[n])
     with pytest.raises(ValueError, match="probabilities for 1 parents"):
         AffordanceNetwork(("A", "B"), {"A": ("B",), "B": ()}, {"A": np.array([0.5]), "B": np.array([0.5])})
+
+
+def test_the_closed_form_m_step_gives_what_pgmpy_estimates():
+    """K2 posterior means on weighted assignments, ours against pgmpy's DiscreteBayesianEstimator."""
+    rng = np.random.default_rng(5)
+    patterns = all_assignments(4)
+    weights = rng.uniform(0.0, 20.0, len(patterns))
+    weights[3] = 0.0
+    parents = {"seizable": (), "liftable": ("seizable",), "pushable": ("seizable", "liftable"),
+               "pullable": ("pushable",)}
+    ours = closed_form_parameters(NAMES, parents, patterns, weights)
+    theirs = pgmpy_parameters(NAMES, parents, patterns, weights)
+    for n in NAMES:
+        np.testing.assert_allclose(ours[n], theirs[n], rtol=1e-9)
