@@ -77,7 +77,8 @@ class SeenBase:
 
 @dataclass(frozen=True, slots=True)
 class SeenRobot:
-    """Another robot in view: robot-centric pose and the LED (well-being) value it shows (§8.2)."""
+    """Another robot in view: robot-centric pose, the LED (well-being) value it shows (§8.2) and
+    its gripper's visible state."""
 
     id: str
     x: float
@@ -85,6 +86,10 @@ class SeenRobot:
     z: float
     yaw: float
     led: float
+    closed: bool = False
+    """Whether its gripper is closed (the jaws are visible; §9.7.1.2's validity checks read it)."""
+    lifted: bool = False
+    """Whether its gripper is raised (visible, as `closed`)."""
 
 
 @dataclass(frozen=True, slots=True)
