@@ -86,8 +86,9 @@ class SeenRobot:
     z: float
     yaw: float
     led: float
-    closed: bool = False
-    """Whether its gripper is closed (the jaws are visible; §9.7.1.2's validity checks read it)."""
+    gripper: str = "open"
+    """Its gripper's state, one of GRIPPER_STATES: the jaws are visible, open, closed on nothing
+    or closed on an object (§9.7.1.2's validity checks read it)."""
     lifted: bool = False
     """Whether its gripper is raised (visible, as `closed`)."""
 

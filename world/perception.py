@@ -160,7 +160,7 @@ def perceive(tick: int, t: float, snap: Snapshot, robot_ids: Sequence[str],
         if n > 1:
             js = np.flatnonzero(r_seen[i])
             seen_r = tuple(SeenRobot(robot_ids[j], x, y, z, a, float(leds[j]),
-                                     self_states[j].gripper != "open", self_states[j].lifted)
+                                     self_states[j].gripper, self_states[j].lifted)
                            for j, x, y, z, a in zip(js.tolist(), rx[i, js].tolist(),
                                                     ry[i, js].tolist(), rz[i, js].tolist(),
                                                     ryaw[i, js].tolist()))

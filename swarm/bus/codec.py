@@ -194,7 +194,8 @@ _SCHEMAS: dict[type, tuple[str, int, dict[str, _Kind]]] = {
             "x": _F, "y": _F, "z": _F, "yaw": _F})),
         "bases": _List(_Record(SeenBase, {"id": _S, "x": _F, "y": _F, "radius": _Float(0.0)})),
         "robots": _List(_Record(SeenRobot, {
-            "id": _S, "x": _F, "y": _F, "z": _F, "yaw": _F, "led": _F, "closed": _B, "lifted": _B})),
+            "id": _S, "x": _F, "y": _F, "z": _F, "yaw": _F, "led": _F,
+            "gripper": _Str(GRIPPER_STATES), "lifted": _B})),
         "events": _List(_EVENT),
     }),
     Command: ("cmd", 1, {

@@ -166,7 +166,7 @@ def test_led_value_reaches_other_robots(make_sim, drive):
     assert [(r.id, r.led) for r in seen] == [("a", 0.7)]
     assert seen[0].x == pytest.approx(2.0, abs=0.01) and abs(seen[0].y) < 0.01
     assert abs(abs(seen[0].yaw) - math.pi) < 0.01
-    assert (seen[0].closed, seen[0].lifted) == (False, False)
+    assert (seen[0].gripper, seen[0].lifted) == ("open", False)
 
 
 def test_a_robots_gripper_state_is_visible_to_others(make_sim, drive):
@@ -175,5 +175,5 @@ def test_a_robots_gripper_state_is_visible_to_others(make_sim, drive):
                     {"id": "b", "position": [2, 0], "yaw": 180.0}])
     drive(sim, 30, {"a": Command(0, grip=True, lift=True)})
     (seen,) = sim.perceptions()["b"].robots
-    assert (seen.closed, seen.lifted) == (True, True)
+    assert (seen.gripper, seen.lifted) == ("closed", True)
     assert sim.perceptions()["a"].self_state.gripper == "closed"
