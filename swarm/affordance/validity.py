@@ -15,7 +15,8 @@ and thresholds are ours (`ValidityConfig`):
 - liftable — "can be gripped ... when lifting the gripper with the object in it, it stays fixed
   to the gripper and is also lifted": precondition R holds o (in its zone) and raises the
   gripper; final: o's centre rises `lift_height` above its resting height within
-  `lift_seconds` (T), else F; the gripper opened during the test: ⊥.
+  `lift_seconds` (T), else F; the gripper opened during the test, or raised at o without
+  holding it: ⊥.
 - pushable — "when the robot bumps against the object and continues to move forward, the
   object is pushed forward": preconditions R came forward (`approach_distance` within
   `approach_seconds`) with its gripper open until o was in its zone, and keeps its gripper
@@ -29,7 +30,7 @@ and thresholds are ours (`ValidityConfig`):
   object stays within the gripper": precondition R holds o and drives backwards
   (`approach_distance`); final: R gets `pull_distance` back with o still held at the same place
   in its jaws (within `hold_tolerance`) (T), or o is lost on the way (F); R stops reversing or
-  opens the gripper first: ⊥.
+  opens the gripper first, or drives back from o with its jaws closed on nothing: ⊥.
 
 The machines read `Sighting`s: R's pose and o's position in one fixed frame (the observer's
 odometry, `Odometry`), R's visible gripper state and o's known resting height. Pure: no clock,
@@ -182,10 +183,18 @@ class _Held(Machine):
 class Liftable(_Held):
     name = "liftable"
 
+    def __init__(self, config: ValidityConfig) -> None:
+        self._was_lifted = False  # kept across tests
+        super().__init__(config)
+
     def _step(self, s: Sighting):
+        raised = s.lifted and not self._was_lifted
+        self._was_lifted = s.lifted
         if self.state == "wait":
             if self._holding(s) and not s.lifted:
                 self.state, self.t0 = "held", s.t
+            elif raised and s.gripper != "holding" and s.in_zone(self.cfg) and s.sole:
+                return None  # raised the gripper at o without holding it
             return PENDING
         if self.state == "held":
             if s.gripper == "open" or not s.in_zone(self.cfg):
@@ -210,12 +219,21 @@ class Pullable(_Held):
         super().reset()
         self._anchor = (0.0, 0.0, 0.0, 0.0, 0.0)  # x, y, yaw, rel x, rel y
         self._back = 0.0
+        self._empty: tuple[float, float, float] | None = None  # where the jaws closed on nothing
 
     def _step(self, s: Sighting):
         if self.state == "wait":
             if self._holding(s):
                 self.state, self.t0 = "held", s.t
                 self._anchor = (s.x, s.y, s.yaw, *s.rel())
+                self._empty = None
+            elif s.gripper == "closed" and s.in_zone(self.cfg) and s.sole:
+                if self._empty is None:
+                    self._empty = (s.x, s.y, s.yaw)
+                elif -_along(s, *self._empty) >= self.cfg.approach_distance:
+                    return None  # drove backwards at o with the jaws closed on nothing
+            else:
+                self._empty = None
             return PENDING
         x0, y0, yaw0, rx, ry = self._anchor
         moved = _along(s, x0, y0, yaw0)

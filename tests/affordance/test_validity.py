@@ -71,6 +71,8 @@ def test_liftable_true_false_and_unknown():
     assert _run(Liftable, slips) is False
     opened = _held() + [(0.0, "holding", True, 0.3, REST), (0.0, "open", True, 0.3, REST)]
     assert _run(Liftable, opened) is None
+    empty = [(0.0, "closed", False, 0.3, REST), (0.0, "closed", True, 0.3, REST)]
+    assert _run(Liftable, empty) is None, "raised without holding it"
 
 
 def test_pullable_true_false_and_unknown():
@@ -85,6 +87,8 @@ def test_pullable_true_false_and_unknown():
              *[(-0.1 + 0.03 * k, "holding", False, 0.2 + 0.03 * k, REST) for k in range(1, 4)]]
     assert _run(Pullable, _held() + stops) is None, "drove forward again before 0.3 m"
     assert _run(Pullable, _held(30)) is PENDING, "holding still is no pull"
+    empty = [(-0.02 * k, "closed", False, 0.3, REST) for k in range(6)]
+    assert _run(Pullable, empty) is None, "backed off with the jaws closed on nothing"
 
 
 def test_a_started_test_times_out_as_unknown_and_bad_thresholds_are_named():
