@@ -172,10 +172,11 @@ class RobotConfig:
     """Start heading in degrees; random when absent."""
     count: int = _p(1, lo=1, hi=1000)
     """Number of robots in this group."""
-    controller: str = _p("scripted", choices=("scripted", "learning", "observer"))
+    controller: str = _p("scripted", choices=("scripted", "learning", "observer", "explorer"))
     """What turns perceptions into commands: hand-written skills, or the motivation and
     strategy layers learning (§7.4) over the skills named by `skills`; "observer" is a learning
-    robot that stands still and only watches and imitates (the fixed imitator of §8.4.3)."""
+    robot that stands still and only watches and imitates (the fixed imitator of §8.4.3);
+    "explorer" tests the affordances of every object it sees (§9.7, swarm/robot/explorer.py)."""
     skills: str = _p("scripted", choices=("scripted", "learned"))
     """Learning controller's action set: the hand-made skills ("manual", §7.4) or skills the
     skill layer learns by motor babbling ("learned", §6, §7.3: the fully autonomous robot)."""
@@ -184,6 +185,9 @@ class RobotConfig:
     lift_object: bool = _p(False)
     """Scripted controller: lift a seized object before carrying it (the demonstrator of §8.4.3);
     learning controller with hand-made skills: one more skill, lifting the held object."""
+    explore_rounds: int = _p(1, lo=0, hi=1000)
+    """Explorer: how many times it runs the exploration sequence on each object it sees; 0 = it
+    only watches (and still records the affordances of the robots it sees)."""
     morphology: MorphologyConfig = _p(factory=MorphologyConfig)
     """Body parameters."""
     sensor: SensorConfig = _p(factory=SensorConfig)
@@ -372,9 +376,9 @@ def _check(sc: Scenario) -> None:
                 f"robots.{r.id}.target_base: {r.target_base!r} is not allowed; "
                 f"use one of {' | '.join(allowed)}")
     for r in sc.robots:
-        if r.imitation and r.controller == "scripted":
+        if r.imitation and r.controller in ("scripted", "explorer"):
             raise ConfigError(f"robots.{r.id}.imitation: true needs controller = \"learning\" or "
-                              "\"observer\" (a scripted robot has no strategy to learn from it)")
+                              f"\"observer\" (a {r.controller} robot has no strategy to learn from it)")
         if r.controller == "observer" and r.skills == "learned":
             raise ConfigError(f"robots.{r.id}.skills: \"learned\" is not allowed with controller = "
                               "\"observer\" (an observer never moves, so it cannot babble); use \"scripted\"")

@@ -28,6 +28,8 @@ class AffordanceTable:
         self.affordances = tuple(affordances)
         self._col = {a: i for i, a in enumerate(self.affordances)}
         self._rows: dict[str, dict[int, np.ndarray]] = {}
+        self._unknown: dict[tuple[str, int, str], int] = {}
+        """How often each test came out ⊥ (the rows cannot tell ⊥ from never tested)."""
 
     def record(self, robot: str, obj: int, affordance: str, valid: bool | None) -> None:
         """One result of Valid_j (Eq. 9.2) for `robot` and object `obj`."""
@@ -37,6 +39,9 @@ class AffordanceTable:
         j = self._col[affordance]
         if valid is not None:  # ⊥ keeps a definite result (module docstring)
             row[j] = 1.0 if valid else 0.0
+        else:
+            key = (robot, int(obj), affordance)
+            self._unknown[key] = self._unknown.get(key, 0) + 1
 
     def robots(self) -> list[str]:
         return sorted(self._rows)
@@ -49,6 +54,10 @@ class AffordanceTable:
         data = np.array([mine[o] for o in ids], dtype=float).reshape(len(ids), len(self.affordances))
         return ids, data
 
+    def unknown(self, robot: str) -> dict[tuple[int, str], int]:
+        """(object, affordance) -> how often its test came out ⊥ for `robot`."""
+        return {(o, a): n for (r, o, a), n in self._unknown.items() if r == robot}
+
     def explored(self, robot: str, objects: Iterable[int] | None = None) -> int:
         """|T^m_l| as Eq. 9.33/9.34 use it: objects with at least one definite result."""
         _, data = self.rows(robot, objects)
@@ -58,7 +67,8 @@ class AffordanceTable:
         """Plain data for the knowledge checkpoint (⊥ and untested both as None)."""
         return {"affordances": list(self.affordances),
                 "rows": {r: {str(o): [None if np.isnan(v) else float(v) for v in row]
-                             for o, row in objs.items()} for r, objs in self._rows.items()}}
+                             for o, row in objs.items()} for r, objs in self._rows.items()},
+                "unknown": [[r, o, a, n] for (r, o, a), n in sorted(self._unknown.items())]}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> AffordanceTable:
@@ -66,4 +76,5 @@ class AffordanceTable:
         for r, objs in data["rows"].items():
             t._rows[r] = {int(o): np.array([np.nan if v is None else float(v) for v in row])
                           for o, row in objs.items()}
+        t._unknown = {(r, int(o), a): int(n) for r, o, a, n in data.get("unknown", [])}
         return t

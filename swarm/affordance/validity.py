@@ -27,8 +27,8 @@ and thresholds are ours (`ValidityConfig`):
   An observer cannot tell a stalled robot from one that chose to stop; a stop in contact
   counts as "could not push" (our reading of "continues to move forward").
 - pullable — "while the robot is driving backwards having previously gripped an object, the
-  object stays within the gripper": precondition R holds o and drives backwards
-  (`approach_distance`); final: R gets `pull_distance` back with o still held at the same place
+  object stays within the gripper": precondition R holds o and drives backwards (from 1 cm,
+  `START_BACK`); final: R gets `pull_distance` back with o still held at the same place
   in its jaws (within `hold_tolerance`) (T), or o is lost on the way (F); R stops reversing or
   opens the gripper first, or drives back from o with its jaws closed on nothing: ⊥.
 
@@ -212,8 +212,17 @@ class Liftable(_Held):
         return False if s.t - self.t0 >= self.cfg.lift_seconds else PENDING
 
 
+START_BACK = 0.01
+"""Backward motion (m) with o held from which a pull is under way: an object lost after it was lost
+to the pull (a weak grip loses a heavy object within the first centimetres)."""
+
+
 class Pullable(_Held):
     name = "pullable"
+
+    def __init__(self, config: ValidityConfig) -> None:
+        self._told = False  # a closed-on-nothing pull was reported for this closing (kept across tests)
+        super().__init__(config)
 
     def reset(self) -> None:
         super().reset()
@@ -227,13 +236,15 @@ class Pullable(_Held):
                 self.state, self.t0 = "held", s.t
                 self._anchor = (s.x, s.y, s.yaw, *s.rel())
                 self._empty = None
-            elif s.gripper == "closed" and s.in_zone(self.cfg) and s.sole:
+            elif s.gripper == "closed" and s.in_zone(self.cfg) and s.sole and not self._told:
                 if self._empty is None:
                     self._empty = (s.x, s.y, s.yaw)
                 elif -_along(s, *self._empty) >= self.cfg.approach_distance:
+                    self._told = True  # once per closing of the jaws
                     return None  # drove backwards at o with the jaws closed on nothing
             else:
                 self._empty = None
+                self._told = self._told and s.gripper != "open"
             return PENDING
         x0, y0, yaw0, rx, ry = self._anchor
         moved = _along(s, x0, y0, yaw0)
@@ -245,7 +256,7 @@ class Pullable(_Held):
             if moved >= self.cfg.approach_distance or turned > 0.3:
                 self.t0 = s.t  # carried forward or turned: re-anchor, not a pull
                 self._anchor = (s.x, s.y, s.yaw, *s.rel())
-            elif -moved >= self.cfg.approach_distance:
+            elif -moved >= START_BACK:
                 self.state = "pulling"
             else:
                 self.t0 = s.t

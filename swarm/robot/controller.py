@@ -48,5 +48,9 @@ def make_controller(scenario: Scenario, robot: RobotConfig,
         from swarm.robot.learning import LearningController
 
         return LearningController(scenario, robot, rng, passive=robot.controller == "observer")
+    if robot.controller == "explorer":
+        from swarm.robot.explorer import ExplorerController
+
+        return ExplorerController(scenario, robot, rng, rounds=robot.explore_rounds)
     raise ConfigError(f"robots.{robot.id}.controller: {robot.controller!r} is not allowed; "
-                      "use 'scripted', 'learning' or 'observer'")
+                      "use 'scripted', 'learning', 'observer' or 'explorer'")

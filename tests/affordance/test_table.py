@@ -38,8 +38,10 @@ def test_unknown_keeps_a_definite_result_and_a_new_result_replaces_it():
     assert t.rows("r")[1][0, 2] == 0.0
     t.record("r", 6, "liftable", None)
     assert t.explored("r") == 1, "an object with only unknown results is not explored"
+    assert t.unknown("r") == {(5, "pushable"): 1, (6, "liftable"): 1}
     back = AffordanceTable.from_dict(t.to_dict())
     np.testing.assert_array_equal(back.rows("r")[1], t.rows("r")[1])
+    assert back.unknown("r") == t.unknown("r")
     with pytest.raises(ValueError, match="unknown affordance 'kickable'"):
         t.record("r", 5, "kickable", True)
 
