@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from swarm.affordance.config import AffordanceConfig
 from swarm.errors import ConfigError
 from swarm.imitation.config import ImitationConfig
 from swarm.motivation.config import MotivationConfig, build_drive
@@ -201,6 +202,12 @@ class RobotConfig:
     behaviour into its strategy (§8), for controller = "learning"."""
     imitator: ImitationConfig = _p(factory=ImitationConfig)
     """Parameters of imitation (§8), for imitation = true."""
+    demonstrator: str = _p("any", choices=("any", "affordance", "random"))
+    """Whom an imitating robot imitates: any robot it sees (§8); the one nearest to it in
+    affordance networks (§9, Eq. 9.31), learned from what it saw the robots do with objects; or
+    one drawn at random at every attempt (§9.7.3's reference)."""
+    affordance: AffordanceConfig = _p(factory=AffordanceConfig)
+    """Parameters of the affordance choice (§9), for demonstrator = "affordance"."""
     restart: str = _p("always", choices=("always", "never"))
     """Whether the supervisor restarts this robot's process when it dies."""
     restart_limit: int = _p(5, lo=0, hi=1000)
@@ -379,6 +386,9 @@ def _check(sc: Scenario) -> None:
         if r.imitation and r.controller in ("scripted", "explorer"):
             raise ConfigError(f"robots.{r.id}.imitation: true needs controller = \"learning\" or "
                               f"\"observer\" (a {r.controller} robot has no strategy to learn from it)")
+        if r.demonstrator != "any" and not r.imitation:
+            raise ConfigError(f"robots.{r.id}.demonstrator: {r.demonstrator!r} needs imitation = true "
+                              "(whom to imitate matters only to a robot that imitates)")
         if r.controller == "observer" and r.skills == "learned":
             raise ConfigError(f"robots.{r.id}.skills: \"learned\" is not allowed with controller = "
                               "\"observer\" (an observer never moves, so it cannot babble); use \"scripted\"")

@@ -117,6 +117,11 @@ def test_strings_survive_the_resolved_config(tmp_path):
 @pytest.mark.parametrize("robot, key", [
     ('controller = "scripted"\nimitation = true', "robots.r1.imitation"),
     ('controller = "observer"\nskills = "learned"', "robots.r1.skills"),
+    ('controller = "explorer"\nimitation = true', "robots.r1.imitation"),
+    ('controller = "learning"\ndemonstrator = "affordance"', "robots.r1.demonstrator"),
+    ('controller = "learning"\nimitation = true\ndemonstrator = "best"',
+     "demonstrator: 'best' is not allowed"),
+    ('controller = "learning"\nimitation = true\naffordance.eta = 2.0', "affordance.eta"),
 ])
 def test_imitation_settings_that_cannot_work_fail_at_start(tmp_path, robot, key):
     from swarm.config import load

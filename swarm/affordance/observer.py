@@ -73,6 +73,8 @@ class AffordanceObserver:
         self._machines: dict[tuple[str, int], list[Machine]] = {}
         self.tests = 0
         """Decided tests (T, F or ⊥) so far."""
+        self.objects: dict[int, SeenObject] = {}
+        """The last sighting of every object seen (their properties, for clustering)."""
 
     def step(self, p: Perception) -> list[Result]:
         """Run every machine on this perception; returns the tests decided in it."""
@@ -84,6 +86,8 @@ class AffordanceObserver:
             x, y = odo.to_fixed(r.x, r.y)
             robots.append((r.id, x, y, math.remainder(odo.yaw + r.yaw, math.tau), r.gripper, r.lifted))
         objects = [(o, *odo.to_fixed(o.x, o.y)) for o in p.objects]
+        for o in p.objects:
+            self.objects[o.id] = o
         cfg = self.config
         reach = cfg.near + 1.0
         out: list[Result] = []

@@ -24,6 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarm.affordance.chooser import AffordanceChooser, RandomChooser
+from swarm.affordance.observer import AffordanceObserver
+from swarm.affordance.table import AffordanceTable
 from swarm.config import RobotConfig, Scenario
 from swarm.imitation.imitator import Goal
 from swarm.imitation.recognize import view_of
@@ -64,6 +67,17 @@ class LearningController:
         self._last_t: float | None = None
         self._state = "start"
         self.imitator = make_imitator(scenario, robot, self.observation) if robot.imitation else None
+        self.affordances: AffordanceObserver | None = None
+        self.chooser: AffordanceChooser | RandomChooser | None = None
+        if self.imitator is not None and robot.demonstrator == "affordance":
+            self.affordances = AffordanceObserver(robot.id)
+            c = robot.affordance
+            threshold = float("inf") if c.threshold is None else c.threshold
+            self.chooser = AffordanceChooser(self.affordances, c.eta, threshold, c.clustered, c.min_objects)
+        elif self.imitator is not None and robot.demonstrator == "random":
+            self.chooser = RandomChooser(robot.id, np.random.default_rng(int(rng.integers(2**63))))
+        if self.chooser is not None:
+            self.imitator.choose = self.chooser
         self._base_radius = {b.id: b.radius for b in scenario.world.bases}
         self._rest_height = min((o.width if o.shape == "sphere" else o.height) / 2
                                 for o in scenario.world.objects) if scenario.world.objects else 0.1
@@ -84,6 +98,9 @@ class LearningController:
             out.update(self.learned.status())
         if self.imitator:
             out.update(self.imitator.status())
+        if self.affordances is not None:
+            out.update(self.affordances.status())
+            out.update(self.chooser.status())
         return out
 
     def goals(self) -> list[Goal]:
@@ -105,6 +122,8 @@ class LearningController:
                 return self._explore(p)
         strategy = self.strategies[motivation.active if motivation.active < len(self.strategies)
                                    else 0]
+        if self.affordances is not None:
+            self.affordances.step(p)
         if self.imitator is not None:
             self._imitate(p, motivation, strategy)
         if self.passive:
@@ -154,6 +173,9 @@ class LearningController:
             out["skill_layer"] = self.learned.to_dict()
         if self.imitator is not None:
             out["imitation"] = self.imitator.to_dict()
+        if self.affordances is not None:
+            out["affordances"] = self.affordances.table.to_dict()
+            out["demonstrator"] = {"imitatee": self.chooser.imitatee, "distances": self.chooser.distances}
         return out
 
     def restore(self, data: dict) -> None:
@@ -162,6 +184,8 @@ class LearningController:
         if self.learned is not None and "skill_layer" in data:
             self.learned.restore(data["skill_layer"])
             self.skills = self.learned.actions()
+        if self.affordances is not None and "affordances" in data:
+            self.affordances.table = AffordanceTable.from_dict(data["affordances"])
         self._action = None
         self._last_t = None
 

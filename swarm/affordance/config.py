@@ -1,0 +1,33 @@
+"""Parameters of the choice of whom to imitate (§9), `[robots.affordance]` in a scenario."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from swarm.params import check_fields, from_plain, param, to_plain
+
+
+@dataclass(frozen=True)
+class AffordanceConfig:
+    """How a robot chooses its demonstrator (§9.3, Eq. 9.29-9.34)."""
+
+    eta: float = param(0.5, lo=0.0, hi=1.0)
+    """Weight of D_struct against D_param in D_AN (Eq. 9.29; §9.7.3 uses 0.5)."""
+    threshold: float | None = param(None, lo=0.0, optional=True)
+    """Beyond the thesis (§10.3): nobody is imitated when even the nearest robot is farther than
+    this D_AN; none by default (the thesis always imitates the nearest)."""
+    clustered: bool = param(False, choices=(False, True))
+    """One network per object cluster and the cluster-weighted distance (§9.7.4, Eq. 9.32)."""
+    min_objects: int = param(1, lo=0, hi=100_000, integer=True)
+    """Objects a robot must have been seen exploring before it is compared (ours)."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, "affordance")
+
+    def to_dict(self) -> dict[str, Any]:
+        return to_plain(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> AffordanceConfig:
+        return from_plain(cls, data, "affordance")
