@@ -415,6 +415,33 @@ def experiment_report(
     _print_report_paths(Console(soft_wrap=True), directory)
 
 
+@experiment_app.command("affordances")
+@user_errors
+def experiment_affordances(
+    directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
+    robot: Annotated[str, typer.Option(help="The imitator whose distances are reported.")] = "r1",
+    eta: Annotated[list[float] | None,
+                   typer.Option(help="Weights of D_struct in D_AN (repeat; default Tab. 9.6's).")] = None,
+) -> None:
+    """Affordance-network distances of one robot to the others over an experiment's runs, beside
+    Tab. 9.6 (§9.7.2): writes affordances.md and affordances.csv into DIRECTORY."""
+    from rich.console import Console
+
+    from swarm.experiment.affordances import ETAS, aggregate, report
+
+    etas = tuple(eta) if eta else ETAS
+    bad = [e for e in etas if not 0.0 <= e <= 1.0]
+    if bad:
+        raise _fail(f"--eta must lie in [0, 1], got {bad[0]}")
+    result = aggregate(directory, robot, etas)
+    md, csv = report(result, f"# Affordance distances of {robot} ({directory.name})\n")
+    (directory / "affordances.md").write_text(md)
+    (directory / "affordances.csv").write_text(csv)
+    console = Console(soft_wrap=True)
+    console.print(md)
+    console.print(f"wrote:\n  {directory / 'affordances.md'}\n  {directory / 'affordances.csv'}")
+
+
 def _print_report_paths(console, out_dir: Path) -> None:
     console.print("wrote:")
     for name in ("report.md", "summary.json", "runs.csv", "episodes.csv", "plots"):
@@ -422,6 +449,61 @@ def _print_report_paths(console, out_dir: Path) -> None:
 
 
 # ---------------------------------------------------------------------------- bench
+
+
+@app.command()
+@user_errors
+def affordances(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory of a `swarm up`.")],
+    robot: Annotated[str | None,
+                     typer.Option(help="Whose table (default: every robot that kept one).")] = None,
+    eta: Annotated[list[float] | None,
+                   typer.Option(help="Weights of D_struct in D_AN (repeat; default Tab. 9.6's "
+                                "0.1 0.25 0.5 0.75 0.9).")] = None,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write the distances here.")] = None,
+) -> None:
+    """What robots found out about affordances (§9.4-9.6): their tables, the affordance network
+    they learned for every robot they watched, and the distances to each (Tab. 9.6)."""
+    import json
+
+    from rich.console import Console
+
+    from swarm.experiment.affordances import ETAS, compare, describe, tables
+
+    etas = tuple(eta) if eta else ETAS
+    bad = [e for e in etas if not 0.0 <= e <= 1.0]
+    if bad:
+        raise _fail(f"--eta must lie in [0, 1], got {bad[0]}")
+    found = tables(run_dir)
+    if robot is not None:
+        if robot not in found:
+            raise _fail(f"--robot {robot!r}: no affordance table; robots that kept one: "
+                        f"{', '.join(found) or 'none'}")
+        found = {robot: found[robot]}
+    if not found:
+        raise _fail(f"{run_dir}: no robot of this run kept an affordance table")
+    console = Console()
+    out = {}
+    for rid, table in found.items():
+        console.print(f"[bold]{rid}[/]: robots in its table: {', '.join(table.robots())}")
+        for r in table.robots():
+            ids, rows = table.rows(r)
+            unknown = sum(table.unknown(r).values())
+            console.print(f"  {r}: {table.explored(r)} objects explored, {len(ids)} in the table, "
+                          f"{unknown} tests unknown")
+        if rid not in table.robots():
+            continue
+        nets, dist = compare(table, rid, etas)
+        for r, net in nets.items():
+            console.print(f"  network of {r}:")
+            for line in describe(net):
+                console.print(f"    {line}")
+        for r, d in dist.items():
+            cells = "  ".join(f"eta {e:g}: {v:.3f}" for e, v in d["d_an"].items())
+            console.print(f"  D({rid}, {r}): D_struct {d['d_struct']}, D_param {d['d_param']:.3f}; {cells}")
+        out[rid] = dist
+    if json_file:
+        json_file.write_text(json.dumps(out, indent=2))
 
 
 @app.command()
