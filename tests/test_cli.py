@@ -6,6 +6,7 @@ import json
 import socket
 from pathlib import Path
 
+import numpy as np
 from typer.testing import CliRunner
 
 from swarm.cli import app
@@ -96,6 +97,48 @@ def test_bench_affordance_writes_its_figures(tmp_path):
     assert all(r["median_ms"] > 0 and r["iterations_median"] >= 1 for r in figures["learn"])
     assert figures["d_an_us"] > 0
     one_line_error(runner.invoke(app, ["bench", "affordance", "--unknown", "1.5"]), "--unknown")
+
+
+def _affordance_knowledge(run_dir, seed: int = 0) -> None:
+    """r1's table: r2 does what r1 does (one flip), r3 pushes nothing and lifts everything."""
+    from swarm.affordance.table import AffordanceTable
+
+    rng = np.random.default_rng(seed)
+    t = AffordanceTable()
+    for o in range(10):
+        mine = (o % 2 == 0, o % 3 == 0, True, o % 2 == 0)
+        for robot, values in (("r1", mine), ("r2", mine), ("r3", (True, True, False, False))):
+            for a, v in zip(t.affordances, values):
+                t.record(robot, o, a, bool(v) ^ (robot == "r2" and o == int(rng.integers(10))))
+    t.record("r3", 0, "liftable", None)
+    kdir = run_dir / "knowledge"
+    kdir.mkdir(parents=True)
+    (kdir / "r1.json").write_text(json.dumps({"robot": "r1", "controller": {"affordances": t.to_dict()}}))
+    (kdir / "r2.json").write_text(json.dumps({"robot": "r2", "controller": None}))
+
+
+def test_affordances_prints_tables_networks_and_distances(tmp_path):
+    _affordance_knowledge(tmp_path)
+    out = tmp_path / "d.json"
+    result = runner.invoke(app, ["affordances", str(tmp_path), "--eta", "0.5", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "r3: 10 objects explored, 10 in the table, 1 tests unknown" in result.output
+    d = json.loads(out.read_text())["r1"]
+    assert d["r2"]["d_an"]["0.5"] < d["r3"]["d_an"]["0.5"]
+    one_line_error(runner.invoke(app, ["affordances", str(tmp_path), "--robot", "r2"]), "--robot")
+    one_line_error(runner.invoke(app, ["affordances", str(tmp_path), "--eta", "2"]), "--eta")
+
+
+def test_experiment_affordances_reports_beside_tab_9_6(tmp_path):
+    for seed in (1, 2):
+        _affordance_knowledge(tmp_path / "runs" / "explore" / f"seed-{seed}", seed)
+    result = runner.invoke(app, ["experiment", "affordances", str(tmp_path), "--robot", "r1"])
+    assert result.exit_code == 0, result.output
+    md = (tmp_path / "affordances.md").read_text()
+    assert "| 0.5 |" in md and "0.23 | 3.69 | 2 of 2 |" in md
+    csv = (tmp_path / "affordances.csv").read_text().splitlines()
+    assert csv[0].startswith("condition,seed,robot,d_struct") and len(csv) == 1 + 2 * 2
+    one_line_error(runner.invoke(app, ["experiment", "affordances", str(tmp_path / "none")]), "no finished runs")
 
 
 def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):
