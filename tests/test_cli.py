@@ -138,7 +138,8 @@ def test_experiment_affordances_reports_beside_tab_9_6(tmp_path):
     assert "| 0.5 |" in md and "0.23 | 3.69 | 2 of 2 |" in md
     csv = (tmp_path / "affordances.csv").read_text().splitlines()
     assert csv[0].startswith("condition,seed,robot,d_struct") and len(csv) == 1 + 2 * 2
-    one_line_error(runner.invoke(app, ["experiment", "affordances", str(tmp_path / "none")]), "no finished runs")
+    missing = runner.invoke(app, ["experiment", "affordances", str(tmp_path / "none")])
+    one_line_error(missing, "no finished runs")
 
 
 def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):
