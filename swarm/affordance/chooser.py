@@ -88,6 +88,9 @@ class AffordanceChooser:
                 self.distances[robot] = d_clustered([n for n, _ in mine], [n for n, _ in theirs],
                                                     [k for _, k in mine], [k for _, k in theirs], self.eta)
         self.imitatee = choose_imitatee(me, self.distances, self.threshold)
+        keep = {tuple(g) if g is not None else () for g in groups}
+        for key in [k for k in self._cache if k[1] not in keep]:  # networks of old clusterings
+            del self._cache[key]
         return self.imitatee
 
     def __call__(self, seen: Sequence[str]) -> list[str]:

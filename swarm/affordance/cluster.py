@@ -4,7 +4,9 @@ and the elbow criterion, so that each cluster gets its own affordance network.
 The robots know the objects' properties (§9.7.1.1): mass, width, height, friction and shape. The
 features are these, each standardised (z-score over the objects seen; a constant one drops out),
 shape one-hot. scikit-learn's `AgglomerativeClustering` (Ward linkage) merges bottom-up; at every
-level the sum of the clusters' squared errors measures the clustering (§9.7.4).
+level the clustering is measured by the sum over clusters of the squared distances to their
+means (ours: §9.7.4 says "the sum of the clusters' mean square error"; the per-cluster mean
+hides how big a merged cluster is, the sum is what Ward's linkage minimises).
 
 The elbow (ours, the thesis: "stop the agglomeration process if the error increases steeply from
 one level to the next"): with SSE(k) the error at k clusters and Delta_k = SSE(k - 1) - SSE(k) the

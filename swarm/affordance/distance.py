@@ -16,7 +16,8 @@
   exploring. Our choice: k = sum_l k_l, so the weights sum to 1 as "weighted by the amount of
   affordance data" says. Eq. 9.33 prints k = min_l (|T_a,l| + |T_b,l|): with it the weights
   do not sum to 1 and one small cluster inflates all of them (sizes (4, 0) and (6, 1) give
-  k = 1 and weight 4). A cluster with k_l = 0 adds nothing; with no shared data D^c = 0.
+  k = 1 and weight 4). A cluster with k_l = 0 adds nothing; with no shared data at all D^c is
+  undefined (nan), so such a robot is never the imitatee.
 """
 
 from __future__ import annotations
@@ -75,7 +76,7 @@ def d_clustered(a: Sequence[AffordanceNetwork], b: Sequence[AffordanceNetwork],
     k_l = [min(sa, sb) for sa, sb in zip(sizes_a, sizes_b)]  # Eq. 9.34
     k = sum(k_l)  # Eq. 9.33 as we read it (module docstring)
     if k <= 0:
-        return 0.0
+        return float("nan")
     return float(sum(kl / k * d_an(na, nb, eta) for na, nb, kl in zip(a, b, k_l) if kl > 0))
 
 

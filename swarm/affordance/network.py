@@ -60,6 +60,9 @@ class AffordanceNetwork:
     def __post_init__(self) -> None:
         for n in self.names:
             pa = self.parents.get(n, ())
+            stray = [u for u in pa if u not in self.names or u == n]
+            if stray:
+                raise ValueError(f"{n}: parents {stray} are not other affordances of the network")
             if len(self.p_true[n]) != 2 ** len(pa):
                 raise ValueError(f"{n}: {len(self.p_true[n])} probabilities for {len(pa)} parents")
 
@@ -259,7 +262,10 @@ def observed_bic(network: AffordanceNetwork, rows: np.ndarray) -> float:
 
 def _em(names: tuple[str, ...], rows: np.ndarray, net: AffordanceNetwork, max_iter: int,
         tol: float) -> tuple[AffordanceNetwork, int]:
+    """EM from `net` until converged; without convergence in `max_iter` rounds (EM may alternate
+    between structures) the round with the best `observed_bic`."""
     patterns = all_assignments(len(names))
+    best, best_score = net, -np.inf
     for it in range(1, max_iter + 1):
         weights = expected_counts(net, rows)
         parents = _structure(names, patterns, weights, net)
@@ -269,7 +275,10 @@ def _em(names: tuple[str, ...], rows: np.ndarray, net: AffordanceNetwork, max_it
         net = new
         if converged:
             return net, it
-    return net, max_iter
+        score = observed_bic(net, rows)
+        if score > best_score:
+            best, best_score = net, score
+    return best, max_iter
 
 
 def learn_network(names: Sequence[str], rows: np.ndarray, max_iter: int = 20,

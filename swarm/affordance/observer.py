@@ -94,8 +94,8 @@ class AffordanceObserver:
         active: set[tuple[str, int]] = set()
         for rid, x, y, yaw, grip, lifted in robots:
             close = [(o, ox, oy) for o, ox, oy in objects if math.hypot(ox - x, oy - y) <= reach]
-            sightings = [Sighting(p.t, x, y, yaw, grip, lifted, ox, oy, o.z, rest_height(o))
-                         for o, ox, oy in close]
+            sightings = [Sighting(p.t, x, y, yaw, grip, lifted, ox, oy, o.z, rest_height(o),
+                                  radius=o.width / 2) for o, ox, oy in close]
             in_zone = sum(s.in_zone(cfg) for s in sightings)
             for (o, _, _), s in zip(close, sightings):
                 key = (rid, o.id)

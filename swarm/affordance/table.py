@@ -7,7 +7,9 @@ row per object, one column per affordance, 1 / 0 / nan.
 
 Ours where the thesis is silent: a later definite result (T or F) replaces an earlier one (the
 object, the robot or the perception may have changed; the network absorbs the noise), and ⊥
-never overwrites a definite result — it only marks a test that was tried and could not decide.
+never overwrites a definite result — it is counted (`unknown`) as a test that was tried and
+could not decide, and an object with only ⊥ results has no row (it would add a row of nothing
+but missing values to the network's data).
 """
 
 from __future__ import annotations
@@ -35,15 +37,15 @@ class AffordanceTable:
         """One result of Valid_j (Eq. 9.2) for `robot` and object `obj`."""
         if affordance not in self._col:
             raise ValueError(f"unknown affordance {affordance!r}; known: {', '.join(self.affordances)}")
-        row = self._rows.setdefault(robot, {}).setdefault(int(obj), np.full(len(self.affordances), np.nan))
-        j = self._col[affordance]
-        if valid is not None:  # ⊥ keeps a definite result (module docstring)
-            row[j] = 1.0 if valid else 0.0
-        else:
+        if valid is None:  # ⊥ keeps a definite result and makes no row (module docstring)
             key = (robot, int(obj), affordance)
             self._unknown[key] = self._unknown.get(key, 0) + 1
+            return
+        row = self._rows.setdefault(robot, {}).setdefault(int(obj), np.full(len(self.affordances), np.nan))
+        row[self._col[affordance]] = 1.0 if valid else 0.0
 
     def robots(self) -> list[str]:
+        """Robots with at least one definite result."""
         return sorted(self._rows)
 
     def rows(self, robot: str, objects: Iterable[int] | None = None) -> tuple[list[int], np.ndarray]:

@@ -21,11 +21,14 @@ and thresholds are ours (`ValidityConfig`):
   object is pushed forward": preconditions R came forward (`approach_distance` within
   `approach_seconds`) with its gripper open until o was in its zone, and keeps its gripper
   open; final: o moves `push_distance` along R's heading (T), or R stands still against it for
-  `stall_seconds` (F: it could not push it). R backing off (`approach_distance` behind its
-  farthest advance) or o leaving the zone unmoved: ⊥. The zone is deep enough for the longest
+  `stall_seconds` touching it (F: it could not push it; `contact_depth`). R stopping short of
+  o, backing off (`approach_distance` behind its farthest advance) or o leaving the zone
+  unmoved: ⊥. The zone is deep enough for the longest
   gripper, so a test may start before R touches o; R still closing in is not a stall.
   An observer cannot tell a stalled robot from one that chose to stop; a stop in contact
   counts as "could not push" (our reading of "continues to move forward").
+- Every machine reads its first sighting of a pair only to learn the gripper's state: a robot
+  that comes into view with its jaws already closed has not just closed them.
 - pullable — "while the robot is driving backwards having previously gripped an object, the
   object stays within the gripper": precondition R holds o and drives backwards (from 1 cm,
   `START_BACK`); final: R gets `pull_distance` back with o still held at the same place
@@ -75,6 +78,10 @@ class ValidityConfig:
     stall_seconds: float = param(1.5, lo=0.1, hi=60.0)
     """R moving less than `stall_distance` for this long in contact: it could not push."""
     stall_distance: float = param(0.02, lo=0.0, hi=1.0)
+    contact_depth: float = param(0.45, lo=0.05, hi=5.0)
+    """A stall means "cannot push" only with o's near edge at most this far ahead of R's centre
+    (m): touching (chassis half length 0.22 + the longest gripper, 0.2, + margin); a robot that
+    stops short of o did not test it (⊥)."""
     pull_distance: float = param(0.3, lo=0.01, hi=10.0)
     """How far R must drive backwards with o in its jaws for o to be pullable (m)."""
     hold_tolerance: float = param(0.05, lo=0.001, hi=1.0)
@@ -103,6 +110,8 @@ class Sighting:
     """o's centre height when it rests on the floor (from its known shape and size)."""
     sole: bool = True
     """Whether o is the only object in R's gripper zone (the observer knows the others)."""
+    radius: float = 0.0
+    """o's half width (known), for the contact test of pushing."""
 
     def rel(self) -> tuple[float, float]:
         """o in R's frame: (ahead, left)."""
@@ -153,11 +162,13 @@ class Seizable(Machine):
     name = "seizable"
 
     def __init__(self, config: ValidityConfig) -> None:
-        self._prev = "open"  # the gripper's state at the previous tick, kept across tests
+        self._prev: str | None = None  # the gripper's state at the previous tick, kept across tests
         super().__init__(config)
 
     def _step(self, s: Sighting):
         prev, self._prev = self._prev, s.gripper
+        if prev is None:
+            return PENDING  # first sighting (module docstring)
         if self.state == "wait":
             if prev == "open" and s.gripper != "open":
                 if s.in_zone(self.cfg) and s.sole:
@@ -184,12 +195,15 @@ class Liftable(_Held):
     name = "liftable"
 
     def __init__(self, config: ValidityConfig) -> None:
-        self._was_lifted = False  # kept across tests
+        self._was_lifted: bool | None = None  # kept across tests; None before the first sighting
         super().__init__(config)
 
     def _step(self, s: Sighting):
-        raised = s.lifted and not self._was_lifted
+        first = self._was_lifted is None
+        raised = s.lifted and self._was_lifted is False
         self._was_lifted = s.lifted
+        if first:
+            return PENDING
         if self.state == "wait":
             if self._holding(s) and not s.lifted:
                 self.state, self.t0 = "held", s.t
@@ -221,7 +235,7 @@ class Pullable(_Held):
     name = "pullable"
 
     def __init__(self, config: ValidityConfig) -> None:
-        self._told = False  # a closed-on-nothing pull was reported for this closing (kept across tests)
+        self._told: bool | None = None  # a closed-on-nothing pull was reported for this closing
         super().__init__(config)
 
     def reset(self) -> None:
@@ -231,6 +245,9 @@ class Pullable(_Held):
         self._empty: tuple[float, float, float] | None = None  # where the jaws closed on nothing
 
     def _step(self, s: Sighting):
+        if self._told is None:  # first sighting: jaws already closed are not a new closing
+            self._told = s.gripper != "open"
+            return PENDING
         if self.state == "wait":
             if self._holding(s):
                 self.state, self.t0 = "held", s.t
@@ -315,7 +332,8 @@ class Pushable(Machine):
         self._trail.append((s.t, s.x, s.y))
         if (s.t - self.t0 >= cfg.stall_seconds - 1e-9
                 and self._advance(s, cfg.stall_seconds) < cfg.stall_distance):
-            return False
+            # stopped against it: cannot push; stopped short of it: no test
+            return False if s.rel()[0] - s.radius <= cfg.contact_depth else None
         return PENDING
 
 

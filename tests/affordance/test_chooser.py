@@ -65,8 +65,26 @@ def test_without_data_of_its_own_nobody_is_chosen_and_clusters_split_the_objects
     assert AffordanceChooser(obs).clusters() == [None]
 
 
+def test_a_robot_sharing_no_cluster_with_the_imitator_is_never_chosen():
+    """me explored only small cubes, stranger only big spheres, like the small cubes as me."""
+    obs = AffordanceObserver("me")
+    for i in range(8):
+        big = i >= 4
+        obs.objects[i] = SeenObject(i, "sphere" if big else "cube", 0.22 if big else 0.05, 0.2,
+                                    4.5 if big else 1.2, 0.6, 0, 0, 0, 0)
+    for o in range(4):
+        for a in NAMES:
+            obs.table.record("me", o, a, True)
+            obs.table.record("like", o, a, a != "liftable")
+            obs.table.record("stranger", o + 4, a, True)
+    ch = AffordanceChooser(obs, clustered=True)
+    assert ch(["like", "stranger"]) == ["like"]
+    assert "stranger" not in ch.distances or not np.isfinite(ch.distances["stranger"])
+
+
 def test_the_random_reference_draws_among_the_robots_seen():
     ch = RandomChooser("me", np.random.default_rng(0))
     picks = [ch(["a", "b"]) for _ in range(40)]
     assert {tuple(p) for p in picks} == {("a",), ("b",)}
-    assert ch(["me"]) == [] or ch.imitatee in {"a", "b"}
+    assert ch(["me"]) == []
+    assert ch.imitatee in {"a", "b"}, "it still draws among those seen before"

@@ -69,6 +69,16 @@ def test_both_networks_lacking_the_others_edge_extend_to_the_union_fig_9_8():
     assert d_struct(a, b) == 2
 
 
+def test_d_param_does_not_depend_on_the_order_of_the_names():
+    a = _net({"L1": ("L2", "L3")}, {"L1": [0.1, 0.2, 0.3, 0.4]})
+    b = _net({"L1": ("L3",)}, {"L1": [0.5, 0.9]})
+    names = ("L4", "L3", "L2", "L1")
+    b_reordered = AffordanceNetwork(names, dict(b.parents), dict(b.p_true))
+    assert d_param(a, b_reordered) == pytest.approx(d_param(a, b))
+    # over (L2, L3): a = .1 .2 .3 .4, b = .5 .9 .5 .9 -> .4 + .7 + .2 + .5 = 1.8
+    assert d_param_node(a, b, "L1") == pytest.approx(1.8)
+
+
 def test_networks_over_different_affordances_are_refused():
     with pytest.raises(ValueError, match="different affordances"):
         d_struct(_net({}, {}), _net({}, {}, names=("L1", "L2")))
@@ -90,8 +100,8 @@ def test_the_cluster_weighted_distance_of_eq_9_32():
     one = _net({"L1": ("L2",)}, {})
     two = _net({"L1": ("L2",), "L4": ("L3",)}, {})
     assert d_clustered([base, base], [one, two], [4, 2], [6, 1], eta=1.0) == pytest.approx(1.2)
-    # a cluster one robot has no data in adds nothing; no shared data at all: 0
+    # a cluster one robot has no data in adds nothing; no shared data at all: undefined
     assert d_clustered([base, base], [one, two], [4, 0], [6, 1], eta=1.0) == pytest.approx(1.0)
-    assert d_clustered([base, base], [one, two], [0, 0], [6, 1], eta=1.0) == 0.0
+    assert np.isnan(d_clustered([base, base], [one, two], [4, 0], [0, 1], eta=1.0))
     with pytest.raises(ValueError, match="one network and one size"):
         d_clustered([base], [base, base], [1], [1])

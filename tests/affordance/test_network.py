@@ -29,7 +29,7 @@ def _sample(n: int, rng: np.random.Generator) -> np.ndarray:
 
 
 @pytest.mark.parametrize("unknown, exact_at_least, skeleton_at_least",
-                         [(0.0, 8, 9), (0.10, 7, 8), (0.20, 5, 9), (0.35, 0, 7)])
+                         [(0.0, 8, 9), (0.10, 7, 8), (0.20, 5, 9), (0.35, None, 7)])
 def test_structural_em_recovers_a_known_network_with_unknown_values(unknown, exact_at_least,
                                                                     skeleton_at_least):
     """Ten samples of 200 objects. Measured (seeds 0-9): exact network 9 / 8 / 6 / 1 times and
@@ -43,7 +43,9 @@ def test_structural_em_recovers_a_known_network_with_unknown_values(unknown, exa
         net, _ = learn_network(NAMES, rows)
         exact += set(net.edges) == TRUE
         skeleton += {frozenset(e) for e in net.edges} == {frozenset(e) for e in TRUE}
-    assert exact >= exact_at_least and skeleton >= skeleton_at_least, (exact, skeleton)
+    assert skeleton >= skeleton_at_least, (exact, skeleton)
+    if exact_at_least is not None:  # at 35 % the v-structure's directions are mostly lost (1 of 10)
+        assert exact >= exact_at_least, (exact, skeleton)
 
 
 def test_the_parameters_follow_the_k2_estimates_of_fig_9_5():
@@ -105,3 +107,18 @@ def test_the_closed_form_m_step_gives_what_pgmpy_estimates():
     theirs = pgmpy_parameters(NAMES, parents, patterns, weights)
     for n in NAMES:
         np.testing.assert_allclose(ours[n], theirs[n], rtol=1e-9)
+
+
+def test_beyond_the_exact_limit_pgmpys_hill_climbing_finds_a_strong_chain(monkeypatch):
+    import swarm.affordance.network as network
+
+    monkeypatch.setattr(network, "EXACT_UP_TO", 2)
+    rng = np.random.default_rng(4)
+    a = rng.random(300) < 0.5
+    b = np.where(rng.random(300) < 0.9, a, ~a)
+    c = np.where(rng.random(300) < 0.9, b, ~b)
+    net, _ = learn_network(("A", "B", "C"), np.stack([a, b, c], axis=1).astype(float))
+    assert {frozenset(e) for e in net.edges} == {frozenset(("A", "B")), frozenset(("B", "C"))}
+    with pytest.raises(ValueError, match="not other affordances"):
+        AffordanceNetwork(("A", "B"), {"A": ("X",), "B": ()},
+                          {"A": np.array([0.5, 0.5]), "B": np.array([0.5])})

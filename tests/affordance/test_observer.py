@@ -55,6 +55,7 @@ def test_two_objects_in_the_jaws_are_no_test_and_rest_heights_follow_the_shape()
                        objects=(_ball(1, 0.3, 0.05), _ball(2, 0.4, -0.05)))
         out += obs.step(p)
     assert not [r for r in out if r[2] == "seizable" and r[3] is not None]
+    assert ("me", 1, "seizable", None) in out, "closed with two objects in the jaws: ⊥"
     assert rest_height(SeenObject(0, "sphere", 0.3, 0.3, 1, 1, 0, 0, 0, 0)) == 0.15
     assert rest_height(_ball(0, 0, 0)) == 0.09
     with pytest.raises(ValueError, match="no validity function for"):

@@ -37,7 +37,7 @@ def test_unknown_keeps_a_definite_result_and_a_new_result_replaces_it():
     t.record("r", 5, "pushable", False)
     assert t.rows("r")[1][0, 2] == 0.0
     t.record("r", 6, "liftable", None)
-    assert t.explored("r") == 1, "an object with only unknown results is not explored"
+    assert t.explored("r") == 1 and t.rows("r")[0] == [5], "an object with only ⊥ has no row"
     assert t.unknown("r") == {(5, "pushable"): 1, (6, "liftable"): 1}
     back = AffordanceTable.from_dict(t.to_dict())
     np.testing.assert_array_equal(back.rows("r")[1], t.rows("r")[1])

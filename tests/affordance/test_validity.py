@@ -41,6 +41,9 @@ def test_pushable_true_false_and_unknown():
     assert _run(Pushable, moving) is True
     stalled = _approach() + [(0.0, "open", False, 0.35, REST)] * 20
     assert _run(Pushable, stalled) is False
+    short = [(-0.2 - 0.05 * (10 - k), "open", False, 0.35, REST) for k in range(11)]
+    short += [(-0.2, "open", False, 0.35, REST)] * 20
+    assert _run(Pushable, short) is None, "stopped 0.55 m short of it: not tested"
     backed_off = _approach() + [(-0.02 * k, "open", False, 0.35, REST) for k in range(1, 6)]
     assert _run(Pushable, backed_off) is None
     gripped = _approach() + [(0.0, "holding", False, 0.35, REST)]
@@ -87,8 +90,16 @@ def test_pullable_true_false_and_unknown():
              *[(-0.1 + 0.03 * k, "holding", False, 0.2 + 0.03 * k, REST) for k in range(1, 4)]]
     assert _run(Pullable, _held() + stops) is None, "drove forward again before 0.3 m"
     assert _run(Pullable, _held(30)) is PENDING, "holding still is no pull"
-    empty = [(-0.02 * k, "closed", False, 0.3, REST) for k in range(6)]
+    empty = [(0.0, "open", False, 0.3, REST)] + [(-0.02 * k, "closed", False, 0.3, REST) for k in range(6)]
     assert _run(Pullable, empty) is None, "backed off with the jaws closed on nothing"
+
+
+def test_a_robot_first_seen_with_closed_jaws_has_not_just_closed_them():
+    """Machines made when a pair comes into view again: no seizable F, no liftable or pullable ⊥."""
+    closed = [(0.0, "closed", False, 0.3, REST)] * 10
+    assert _run(Seizable, closed) is PENDING
+    assert _run(Liftable, [(0.0, "closed", True, 0.3, REST)] * 10) is PENDING
+    assert _run(Pullable, [(-0.02 * k, "closed", False, 0.3, REST) for k in range(10)]) is PENDING
 
 
 def test_a_started_test_times_out_as_unknown_and_bad_thresholds_are_named():
