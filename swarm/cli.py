@@ -442,6 +442,37 @@ def experiment_affordances(
     console.print(f"wrote:\n  {directory / 'affordances.md'}\n  {directory / 'affordances.csv'}")
 
 
+@experiment_app.command("robustness")
+@user_errors
+def experiment_robustness(
+    directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
+    robot: Annotated[str, typer.Option(help="The imitator.")] = "r1",
+    episodes: Annotated[int, typer.Option(help="Episodes per replay (§9.7.3: 35).")] = 35,
+    repeats: Annotated[int, typer.Option(help="Replays of each run's table per condition.")] = 10,
+    seed: Annotated[int, typer.Option(help="Seed of the replays.")] = 0,
+) -> None:
+    """§9.7.3's episodes (Fig. 9.16) replayed on the affordance tables of an experiment's runs:
+    writes robustness.md, robustness.csv and robustness.png into DIRECTORY."""
+    from rich.console import Console
+
+    from swarm.experiment.robustness import experiment, plot, report
+
+    if episodes < 1 or repeats < 1:
+        raise _fail(f"--episodes and --repeats must be at least 1, got {episodes}, {repeats}")
+    runs = sorted(p for p in (directory / "runs").glob("*/seed-*") if (p / "knowledge").is_dir())
+    if not runs:
+        raise _fail(f"{directory}: no finished runs (runs/<condition>/seed-N/knowledge)")
+    result = experiment(runs, robot, episodes, repeats=repeats, seed=seed)
+    md, csv = report(result, f"# Robustness of the demonstrator choice, {robot} ({directory.name})\n")
+    (directory / "robustness.md").write_text(md)
+    (directory / "robustness.csv").write_text(csv)
+    plot(result, directory / "robustness.png")
+    console = Console(soft_wrap=True)
+    console.print(md)
+    console.print(f"wrote:\n  {directory / 'robustness.md'}\n  {directory / 'robustness.csv'}\n"
+                  f"  {directory / 'robustness.png'}")
+
+
 def _print_report_paths(console, out_dir: Path) -> None:
     console.print("wrote:")
     for name in ("report.md", "summary.json", "runs.csv", "episodes.csv", "plots"):

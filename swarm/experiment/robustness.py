@@ -1,0 +1,155 @@
+"""§9.7.3's robustness experiment, replayed on affordances measured in physics (Fig. 9.16).
+
+The thesis: the imitator R1 starts with no affordance data of its own while the demonstrators
+R2-R4 have explored; in each of 35 episodes R1 tests one affordance it has not tested yet on an
+object, learns its network, chooses a demonstrator (Eq. 9.31, eta = 0.5), imitates it "and
+immediately applies the imitated behavior sequence"; the failure signals while doing so measure
+the choice, relative to the first episode, for 0, 10, 20 and 35 % of the data unknown, and
+against choosing at random.
+
+Ours, the closest we have: the affordances are measured in physics — a run of
+configs/ch9_robustness.toml in which every robot explores every object and R1 watches the
+others, so R1's table holds, for each robot, what each object offered it (T / F). The episodes
+are then replayed on that table instead of in the world:
+- R1's own results are revealed one (object, affordance) per episode, in random order;
+- the demonstrators' rows are what R1 saw of them, fixed (the thesis' fixed AN_2-4);
+- a fraction `unknown` of all known values is set to ⊥ (drawn once per replay, as the thesis
+  "set to ⊥" its collected data);
+- the imitated behaviour is what the chosen demonstrator was seen doing successfully: every
+  (object, affordance) that is T in its row; applying it on R1's body fails where R1's own
+  measured result is F (a failure signal). Where R1's result is unknown the step is not counted.
+So the failures are those R1 would meet doing what its demonstrator can do, on its own
+morphology as physics measured it — not a re-run of the behaviour in the world (that would need
+skills that imitate object manipulation, which §8's imitation of strategies does not give).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from swarm.affordance.distance import choose_imitatee, d_an
+from swarm.affordance.network import learn_network
+from swarm.affordance.table import AffordanceTable
+from swarm.errors import SwarmError
+from swarm.experiment.affordances import tables
+from swarm.experiment.stats import mean_ci
+
+FRACTIONS = (0.0, 0.1, 0.2, 0.35)
+"""The unknown fractions of Fig. 9.16."""
+
+
+def _masked(rows: np.ndarray, fraction: float, rng: np.random.Generator) -> np.ndarray:
+    out = rows.copy()
+    known = ~np.isnan(out)
+    out[known & (rng.random(out.shape) < fraction)] = np.nan
+    return out
+
+
+def failures(demo_rows: np.ndarray, own_truth: np.ndarray) -> int:
+    """Failure signals of applying the demonstrator's successful behaviour on one's own body."""
+    return int(((demo_rows == 1.0) & (own_truth == 0.0)).sum())
+
+
+def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float = 0.0,
+           rng: np.random.Generator | None = None, eta: float = 0.5, random_choice: bool = False
+           ) -> list[int]:
+    """Failure signals per episode of one replay (module docstring)."""
+    rng = rng or np.random.default_rng(0)
+    ids, truth = table.rows(me)
+    if not ids:
+        raise SwarmError(f"{me!r} has no results of its own in its table")
+    demos = {}
+    for r in table.robots():
+        if r != me:
+            _, rows = table.rows(r, ids)
+            if len(rows) == len(ids):
+                demos[r] = _masked(rows, unknown, rng)
+    if not demos:
+        raise SwarmError(f"{me!r} saw no other robot explore its objects")
+    nets = {r: learn_network(table.affordances, rows)[0] for r, rows in demos.items()}
+    visible = _masked(truth, unknown, rng)
+    order = [tuple(ij) for ij in np.argwhere(~np.isnan(truth))]
+    rng.shuffle(order)
+    own = np.full_like(truth, np.nan)
+    out = []
+    for ep in range(episodes):
+        if ep < len(order):
+            i, j = order[ep]
+            own[i, j] = visible[i, j]
+        if random_choice:
+            pool = sorted(demos)
+            choice = pool[int(rng.integers(len(pool)))]
+        else:
+            mine = learn_network(table.affordances, own[~np.isnan(own).all(axis=1)])[0]
+            dist = {r: d_an(mine, net, eta) for r, net in nets.items()}
+            choice = choose_imitatee(me, dist) or sorted(demos)[0]
+        out.append(failures(demos[choice], truth))
+    return out
+
+
+def experiment(run_dirs: Sequence[Path], me: str, episodes: int = 35,
+               fractions: Sequence[float] = FRACTIONS, repeats: int = 10, seed: int = 0) -> dict:
+    """Relative failures per episode (failures / failures of episode 1, per replay) for each
+    unknown fraction and for random choice, over `repeats` replays of each run's table."""
+    found = [tables(rd).get(me) for rd in run_dirs]
+    found = [t for t in found if t is not None]
+    if not found:
+        raise SwarmError(f"no run has an affordance table of {me!r}")
+    ss = np.random.SeedSequence(seed)
+    curves: dict[str, list[list[float]]] = {}
+    for label, frac, rand in [*((f"{f:.0%} unknown", f, False) for f in fractions), ("random", 0.0, True)]:
+        rel = []
+        for t in found:
+            for child in ss.spawn(repeats):
+                f = replay(t, me, episodes, frac, np.random.default_rng(child), random_choice=rand)
+                first = f[0] if f[0] > 0 else np.nan
+                rel.append([x / first for x in f])
+        curves[label] = rel
+    summary = {label: [mean_ci([r[k] for r in rel]) for k in range(episodes)]
+               for label, rel in curves.items()}
+    return {"robot": me, "runs": len(found), "repeats": repeats, "episodes": episodes,
+            "curves": curves, "summary": summary}
+
+
+def report(result: dict, header: str = "") -> tuple[str, str]:
+    """(report.md, relative_failures.csv): the mean relative failures at a few episodes."""
+    labels = list(result["summary"])
+    marks = [k for k in (0, 4, 9, 14, 19, 24, 29, 34) if k < result["episodes"]]
+    lines = [header] if header else []
+    lines += [f"Failure signals relative to the first episode (mean [95 % CI]) over {result['runs']} "
+              f"exploration runs x {result['repeats']} replays; thesis Fig. 9.16: about half the "
+              "failures after about 15 episodes at 0 % unknown, random choice flat, 35 % close "
+              "to random.", "",
+              "| episode | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for k in marks:
+        lines.append(f"| {k + 1} | " + " | ".join(result["summary"][lab][k].text(2) for lab in labels) + " |")
+    csv = ["episode," + ",".join(f"{lab} mean,{lab} lo,{lab} hi" for lab in labels)]
+    for k in range(result["episodes"]):
+        csv.append(f"{k + 1}," + ",".join(
+            f"{e.mean:.4g},{e.lo:.4g},{e.hi:.4g}" for e in (result["summary"][lab][k] for lab in labels)))
+    return "\n".join(lines) + "\n", "\n".join(csv) + "\n"
+
+
+def plot(result: dict, path: Path) -> None:
+    """Fig. 9.16's curves: mean relative failures per episode, one line per condition."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=100)
+    x = np.arange(1, result["episodes"] + 1)
+    for lab, est in result["summary"].items():
+        m = np.array([e.mean for e in est])
+        ax.plot(x, m, label=lab, ls="--" if lab == "random" else "-")
+        if lab.startswith("0%"):
+            ax.fill_between(x, [e.lo for e in est], [e.hi for e in est], alpha=0.2)
+    ax.set_xlabel("episode")
+    ax.set_ylabel("failures / failures in episode 1")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
