@@ -450,19 +450,25 @@ def experiment_robustness(
     episodes: Annotated[int, typer.Option(help="Episodes per replay (§9.7.3: 35).")] = 35,
     repeats: Annotated[int, typer.Option(help="Replays of each run's table per condition.")] = 10,
     seed: Annotated[int, typer.Option(help="Seed of the replays.")] = 0,
+    clustered: Annotated[bool, typer.Option(help="Also the clustered choice (§9.7.4, Fig. 9.17).")] = False,
+    unknown: Annotated[list[float] | None,
+                       typer.Option(help="Unknown fractions (repeat; default 0 0.1 0.2 0.35).")] = None,
 ) -> None:
     """§9.7.3's episodes (Fig. 9.16) replayed on the affordance tables of an experiment's runs:
     writes robustness.md, robustness.csv and robustness.png into DIRECTORY."""
     from rich.console import Console
 
-    from swarm.experiment.robustness import experiment, plot, report
+    from swarm.experiment.robustness import FRACTIONS, experiment, plot, report
 
     if episodes < 1 or repeats < 1:
         raise _fail(f"--episodes and --repeats must be at least 1, got {episodes}, {repeats}")
     runs = sorted(p for p in (directory / "runs").glob("*/seed-*") if (p / "knowledge").is_dir())
     if not runs:
         raise _fail(f"{directory}: no finished runs (runs/<condition>/seed-N/knowledge)")
-    result = experiment(runs, robot, episodes, repeats=repeats, seed=seed)
+    fractions = tuple(unknown) if unknown else FRACTIONS
+    if any(not 0.0 <= f < 1.0 for f in fractions):
+        raise _fail(f"--unknown must lie in [0, 1), got {fractions}")
+    result = experiment(runs, robot, episodes, fractions, repeats=repeats, seed=seed, clustered=clustered)
     md, csv = report(result, f"# Robustness of the demonstrator choice, {robot} ({directory.name})\n")
     (directory / "robustness.md").write_text(md)
     (directory / "robustness.csv").write_text(csv)

@@ -142,6 +142,20 @@ def test_experiment_affordances_reports_beside_tab_9_6(tmp_path):
     one_line_error(missing, "no finished runs")
 
 
+def test_experiment_robustness_writes_report_csv_and_plot(tmp_path):
+    for seed in (1, 2):
+        _affordance_knowledge(tmp_path / "runs" / "explore" / f"seed-{seed}", seed)
+    result = runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--episodes", "8",
+                                 "--repeats", "2", "--unknown", "0", "--unknown", "0.2"])
+    assert result.exit_code == 0, result.output
+    md = (tmp_path / "robustness.md").read_text()
+    assert "| 1 |" in md and "20% unknown" in md and "random" in md
+    assert (tmp_path / "robustness.png").stat().st_size > 1000
+    assert len((tmp_path / "robustness.csv").read_text().splitlines()) == 1 + 8
+    one_line_error(runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--unknown", "1.5"]),
+                   "--unknown")
+
+
 def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):
     kdir = tmp_path / "knowledge"
     kdir.mkdir()

@@ -30,12 +30,14 @@ from pathlib import Path
 
 import numpy as np
 
-from swarm.affordance.distance import choose_imitatee, d_an
+from swarm.affordance.cluster import cluster_objects, object_features
+from swarm.affordance.distance import choose_imitatee, d_an, d_clustered
 from swarm.affordance.network import learn_network
 from swarm.affordance.table import AffordanceTable
 from swarm.errors import SwarmError
 from swarm.experiment.affordances import tables
 from swarm.experiment.stats import mean_ci
+from swarm.protocol import SeenObject
 
 FRACTIONS = (0.0, 0.1, 0.2, 0.35)
 """The unknown fractions of Fig. 9.16."""
@@ -54,9 +56,10 @@ def failures(demo_rows: np.ndarray, own_truth: np.ndarray) -> int:
 
 
 def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float = 0.0,
-           rng: np.random.Generator | None = None, eta: float = 0.5, random_choice: bool = False
-           ) -> list[int]:
-    """Failure signals per episode of one replay (module docstring)."""
+           rng: np.random.Generator | None = None, eta: float = 0.5, random_choice: bool = False,
+           clusters: Sequence[Sequence[int]] | None = None) -> list[int]:
+    """Failure signals per episode of one replay (module docstring); with `clusters` (object
+    ids per cluster) one network per cluster and the cluster-weighted distance (Eq. 9.32)."""
     rng = rng or np.random.default_rng(0)
     ids, truth = table.rows(me)
     if not ids:
@@ -69,7 +72,10 @@ def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float =
                 demos[r] = _masked(rows, unknown, rng)
     if not demos:
         raise SwarmError(f"{me!r} saw no other robot explore its objects")
-    nets = {r: learn_network(table.affordances, rows)[0] for r, rows in demos.items()}
+    groups = [list(range(len(ids)))] if clusters is None else [
+        [ids.index(o) for o in c if o in ids] for c in clusters]
+    nets = {r: [learn_network(table.affordances, rows[g])[0] for g in groups] for r, rows in demos.items()}
+    sizes = {r: [int((~np.isnan(rows[g])).any(axis=1).sum()) for g in groups] for r, rows in demos.items()}
     visible = _masked(truth, unknown, rng)
     order = [tuple(ij) for ij in np.argwhere(~np.isnan(truth))]
     rng.shuffle(order)
@@ -83,28 +89,57 @@ def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float =
             pool = sorted(demos)
             choice = pool[int(rng.integers(len(pool)))]
         else:
-            mine = learn_network(table.affordances, own[~np.isnan(own).all(axis=1)])[0]
-            dist = {r: d_an(mine, net, eta) for r, net in nets.items()}
-            choice = choose_imitatee(me, dist) or sorted(demos)[0]
+            mine, mine_sizes = [], []
+            for g in groups:
+                rows = own[g]
+                rows = rows[~np.isnan(rows).all(axis=1)]
+                mine.append(learn_network(table.affordances, rows)[0])
+                mine_sizes.append(len(rows))
+            if len(groups) == 1:
+                dist = {r: d_an(mine[0], net[0], eta) for r, net in nets.items()}
+            else:
+                dist = {r: d_clustered(mine, net, mine_sizes, sizes[r], eta) for r, net in nets.items()}
+            choice = choose_imitatee(me, dist) or sorted(demos)[int(rng.integers(len(demos)))]
         out.append(failures(demos[choice], truth))
     return out
 
 
+def object_clusters(run_dir: Path, me: str) -> list[list[int]] | None:
+    """§9.7.4's clusters of the objects `me` saw (their properties in its knowledge), or None."""
+    import json
+
+    f = Path(run_dir) / "knowledge" / f"{me}.json"
+    objs = ((json.loads(f.read_text()).get("controller") or {}).get("objects")) if f.exists() else None
+    if not objs:
+        return None
+    seen = [SeenObject(o["id"], o["shape"], o["width"], o["height"], o["mass"], o["friction"], 0, 0, 0, 0)
+            for o in objs]
+    labels = cluster_objects(object_features(seen))
+    return [[o.id for o, lab in zip(seen, labels) if lab == c] for c in sorted(set(labels.tolist()))]
+
+
 def experiment(run_dirs: Sequence[Path], me: str, episodes: int = 35,
-               fractions: Sequence[float] = FRACTIONS, repeats: int = 10, seed: int = 0) -> dict:
+               fractions: Sequence[float] = FRACTIONS, repeats: int = 10, seed: int = 0,
+               clustered: bool = False) -> dict:
     """Relative failures per episode (failures / failures of episode 1, per replay) for each
-    unknown fraction and for random choice, over `repeats` replays of each run's table."""
-    found = [tables(rd).get(me) for rd in run_dirs]
-    found = [t for t in found if t is not None]
+    unknown fraction and for random choice, over `repeats` replays of each run's table; with
+    `clustered` also the clustered choice (§9.7.4, Fig. 9.17) at the first fraction."""
+    found = [(rd, tables(rd).get(me)) for rd in run_dirs]
+    found = [(rd, t) for rd, t in found if t is not None]
     if not found:
         raise SwarmError(f"no run has an affordance table of {me!r}")
     ss = np.random.SeedSequence(seed)
     curves: dict[str, list[list[float]]] = {}
-    for label, frac, rand in [*((f"{f:.0%} unknown", f, False) for f in fractions), ("random", 0.0, True)]:
+    conditions = [*((f"{f:.0%} unknown", f, False, False) for f in fractions), ("random", 0.0, True, False)]
+    if clustered:
+        conditions.append((f"clustered, {fractions[0]:.0%} unknown", fractions[0], False, True))
+    for label, frac, rand, clus in conditions:
         rel = []
-        for t in found:
+        for rd, t in found:
+            groups = object_clusters(rd, me) if clus else None
             for child in ss.spawn(repeats):
-                f = replay(t, me, episodes, frac, np.random.default_rng(child), random_choice=rand)
+                f = replay(t, me, episodes, frac, np.random.default_rng(child), random_choice=rand,
+                           clusters=groups)
                 first = f[0] if f[0] > 0 else np.nan
                 rel.append([x / first for x in f])
         curves[label] = rel

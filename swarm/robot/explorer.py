@@ -76,7 +76,10 @@ class ExplorerController:
         return {**self.observer.status(), "explored": float(sum(self._done.values()))}
 
     def knowledge(self) -> dict:
-        return {"affordances": self.observer.table.to_dict(), "explored": dict(self._done)}
+        objects = [{"id": o.id, "shape": o.shape, "width": o.width, "height": o.height, "mass": o.mass,
+                    "friction": o.friction} for o in self.observer.objects.values()]
+        return {"affordances": self.observer.table.to_dict(), "explored": dict(self._done),
+                "objects": sorted(objects, key=lambda o: o["id"])}
 
     def _to(self, phase: str, ticks: int = 0) -> None:
         self._phase, self._timer = phase, ticks
