@@ -17,7 +17,8 @@ are then replayed on that table instead of in the world:
   "set to ⊥" its collected data);
 - the imitated behaviour is what the chosen demonstrator was seen doing successfully: every
   (object, affordance) that is T in its row; applying it on R1's body fails where R1's own
-  measured result is F (a failure signal). Where R1's result is unknown the step is not counted.
+  measured result is F (a failure signal). Where R1's result is unknown the step is not counted;
+  the measure is the failure rate, failures per imitated step (Fig. 9.16 shows rates).
 So the failures are those R1 would meet doing what its demonstrator can do, on its own
 morphology as physics measured it — not a re-run of the behaviour in the world (that would need
 skills that imitate object manipulation, which §8's imitation of strategies does not give).
@@ -55,11 +56,20 @@ def failures(demo_rows: np.ndarray, own_truth: np.ndarray) -> int:
     return int(((demo_rows == 1.0) & (own_truth == 0.0)).sum())
 
 
+def failure_rate(demo_rows: np.ndarray, own_truth: np.ndarray) -> float:
+    """Failures per imitated step: of the demonstrator's successes on objects whose outcome for
+    one's own body is known, the fraction that fail (Fig. 9.16 plots failure *rates*: a robot
+    that can do little would otherwise look like the best demonstrator)."""
+    tried = (demo_rows == 1.0) & ~np.isnan(own_truth)
+    n = int(tried.sum())
+    return failures(demo_rows, own_truth) / n if n else float("nan")
+
+
 def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float = 0.0,
            rng: np.random.Generator | None = None, eta: float = 0.5, random_choice: bool = False,
-           clusters: Sequence[Sequence[int]] | None = None) -> list[int]:
-    """Failure signals per episode of one replay (module docstring); with `clusters` (object
-    ids per cluster) one network per cluster and the cluster-weighted distance (Eq. 9.32)."""
+           clusters: Sequence[Sequence[int]] | None = None) -> list[float]:
+    """Failure rate per episode of one replay (module docstring); with `clusters` (object ids
+    per cluster) one network per cluster and the cluster-weighted distance (Eq. 9.32)."""
     rng = rng or np.random.default_rng(0)
     ids, truth = table.rows(me)
     if not ids:
@@ -67,9 +77,10 @@ def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float =
     demos = {}
     for r in table.robots():
         if r != me:
-            _, rows = table.rows(r, ids)
-            if len(rows) == len(ids):
-                demos[r] = _masked(rows, unknown, rng)
+            theirs, rows = table.rows(r, ids)
+            full = np.full_like(truth, np.nan)  # objects it was not seen exploring: unknown
+            full[[ids.index(o) for o in theirs]] = rows
+            demos[r] = _masked(full, unknown, rng)
     if not demos:
         raise SwarmError(f"{me!r} saw no other robot explore its objects")
     groups = [list(range(len(ids)))] if clusters is None else [
@@ -100,7 +111,7 @@ def replay(table: AffordanceTable, me: str, episodes: int = 35, unknown: float =
             else:
                 dist = {r: d_clustered(mine, net, mine_sizes, sizes[r], eta) for r, net in nets.items()}
             choice = choose_imitatee(me, dist) or sorted(demos)[int(rng.integers(len(demos)))]
-        out.append(failures(demos[choice], truth))
+        out.append(failure_rate(demos[choice], truth))
     return out
 
 
@@ -121,8 +132,8 @@ def object_clusters(run_dir: Path, me: str) -> list[list[int]] | None:
 def experiment(run_dirs: Sequence[Path], me: str, episodes: int = 35,
                fractions: Sequence[float] = FRACTIONS, repeats: int = 10, seed: int = 0,
                clustered: bool = False) -> dict:
-    """Relative failures per episode (failures / failures of episode 1, per replay) for each
-    unknown fraction and for random choice, over `repeats` replays of each run's table; with
+    """Failures per episode relative to the mean of episode 1, for each unknown fraction and for
+    random choice, over `repeats` replays of each run's table; with
     `clustered` also the clustered choice (§9.7.4, Fig. 9.17) at the first fraction."""
     found = [(rd, tables(rd).get(me)) for rd in run_dirs]
     found = [(rd, t) for rd, t in found if t is not None]
@@ -134,17 +145,20 @@ def experiment(run_dirs: Sequence[Path], me: str, episodes: int = 35,
     if clustered:
         conditions.append((f"clustered, {fractions[0]:.0%} unknown", fractions[0], False, True))
     for label, frac, rand, clus in conditions:
-        rel = []
+        runs = []
         for rd, t in found:
             groups = object_clusters(rd, me) if clus else None
             for child in ss.spawn(repeats):
-                f = replay(t, me, episodes, frac, np.random.default_rng(child), random_choice=rand,
-                           clusters=groups)
-                first = f[0] if f[0] > 0 else np.nan
-                rel.append([x / first for x in f])
-        curves[label] = rel
-    summary = {label: [mean_ci([r[k] for r in rel]) for k in range(episodes)]
-               for label, rel in curves.items()}
+                runs.append(replay(t, me, episodes, frac, np.random.default_rng(child), random_choice=rand,
+                                   clusters=groups))
+        curves[label] = runs
+    # relative to the first episode's mean failures, over all replays of a condition (a replay
+    # that happens to start with a good choice has 0 failures and no ratio of its own)
+    summary = {}
+    for label, runs in curves.items():
+        first = float(np.nanmean([r[0] for r in runs]))
+        scale = 1.0 / first if first > 0 else float("nan")
+        summary[label] = [mean_ci([r[k] * scale for r in runs]) for k in range(episodes)]
     return {"robot": me, "runs": len(found), "repeats": repeats, "episodes": episodes,
             "curves": curves, "summary": summary}
 
@@ -154,7 +168,7 @@ def report(result: dict, header: str = "") -> tuple[str, str]:
     labels = list(result["summary"])
     marks = [k for k in (0, 4, 9, 14, 19, 24, 29, 34) if k < result["episodes"]]
     lines = [header] if header else []
-    lines += [f"Failure signals relative to the first episode (mean [95 % CI]) over {result['runs']} "
+    lines += [f"Failure rates relative to the first episode (mean [95 % CI]) over {result['runs']} "
               f"exploration runs x {result['repeats']} replays; thesis Fig. 9.16: about half the "
               "failures after about 15 episodes at 0 % unknown, random choice flat, 35 % close "
               "to random.", "",

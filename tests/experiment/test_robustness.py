@@ -9,7 +9,7 @@ import pytest
 
 from swarm.affordance.table import AFFORDANCES, AffordanceTable
 from swarm.errors import SwarmError
-from swarm.experiment.robustness import experiment, failures, replay
+from swarm.experiment.robustness import experiment, failure_rate, failures, replay
 
 
 def _table() -> AffordanceTable:
@@ -28,6 +28,8 @@ def test_failures_count_what_the_demonstrator_can_and_the_imitator_cannot():
     demo = np.array([[1, 1, np.nan, 0], [1, 0, 1, 1]], dtype=float)
     own = np.array([[1, 0, 0, 0], [0, np.nan, 1, 0]], dtype=float)
     assert failures(demo, own) == 1 + 2
+    # tried: (0,0) (0,1) (1,0) (1,3) [(1,2) succeeds too]; (1,1) unknown for me -> 3 of 5
+    assert failure_rate(demo, own) == pytest.approx(3 / 5)
 
 
 def test_choosing_by_affordance_networks_fails_less_than_choosing_at_random():
