@@ -48,3 +48,26 @@ def test_learning_controller_is_deterministic_per_seed():
     a = [cmd for cmd in run(3, 120)[1]]
     b = [cmd for cmd in run(3, 120)[1]]
     assert a == b
+
+
+def test_the_demonstrator_setting_wires_the_chooser_into_imitation():
+    from swarm.affordance.chooser import AffordanceChooser, RandomChooser
+    from swarm.protocol import SeenRobot
+
+    for who, kind in (("affordance", AffordanceChooser), ("random", RandomChooser)):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "imitation": True, "demonstrator": who}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(0))
+        assert isinstance(c.chooser, kind) and c.imitator.choose is c.chooser
+        if who == "affordance":
+            m = build(sc.motivation, {"red": 20.0, "black": 10000.0})
+            for k in range(15):  # d closes its jaws on the object in front of it
+                grip = "open" if k < 5 else "holding"
+                p = Perception(k, 0.1 * k, SelfState(0.0, 0.0, "open", False, False),
+                               objects=(SeenObject(0, "cylinder", 0.12, 0.18, 1.0, 0.6, 1.3, 1.0, 0.09, 0),),
+                               robots=(SeenRobot("d", 1.0, 1.0, 0.0, 0.0, 0.0, grip, False),))
+                c.step(p, m.perceive(p, "r1"))
+            assert c.status_extra()["affordance_tests"] >= 1
+            assert "d" in c.knowledge()["affordances"]["rows"]
+    plain = LearningController(SC, SC.robots[0], np.random.default_rng(0))
+    assert plain.chooser is None and plain.affordances is None
