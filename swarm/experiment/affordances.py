@@ -10,7 +10,6 @@ affordance network of every robot in it (structural EM, §9.5) and that robot's 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from swarm.affordance.distance import d_an, d_param, d_struct
 from swarm.affordance.network import AffordanceNetwork, learn_network
 from swarm.affordance.table import AffordanceTable
 from swarm.errors import SwarmError
+from swarm.experiment.recognition import knowledge_sections
 
 ETAS = (0.1, 0.25, 0.5, 0.75, 0.9)
 """The eta values of Tab. 9.6."""
@@ -25,19 +25,7 @@ ETAS = (0.1, 0.25, 0.5, 0.75, 0.9)
 
 def tables(run_dir: Path) -> dict[str, AffordanceTable]:
     """The affordance table of every robot in the run that kept one."""
-    kdir = Path(run_dir) / "knowledge"
-    if not kdir.is_dir():
-        raise SwarmError(f"{run_dir}: no knowledge/ directory; give the run directory of a `swarm up`")
-    out = {}
-    for f in sorted(kdir.glob("*.json")):
-        try:
-            data = json.loads(f.read_text())
-        except (OSError, json.JSONDecodeError) as e:
-            raise SwarmError(f"{f}: unreadable knowledge checkpoint ({e})") from None
-        table = (data.get("controller") or {}).get("affordances")
-        if table is not None:
-            out[data.get("robot", f.stem)] = AffordanceTable.from_dict(table)
-    return out
+    return {r: AffordanceTable.from_dict(t) for r, t in knowledge_sections(run_dir, "affordances").items()}
 
 
 def compare(table: AffordanceTable, me: str, etas: Sequence[float] = ETAS

@@ -15,8 +15,8 @@ from pathlib import Path
 from swarm.errors import SwarmError
 
 
-def logs(run_dir: Path) -> dict[str, list[dict]]:
-    """Recognition logs per robot id, of every robot in the run that imitated."""
+def knowledge_sections(run_dir: Path, key: str) -> dict[str, object]:
+    """`controller[key]` of every robot's knowledge checkpoint in the run that has it, by robot id."""
     kdir = Path(run_dir) / "knowledge"
     if not kdir.is_dir():
         raise SwarmError(f"{run_dir}: no knowledge/ directory; give the run directory of a `swarm up`")
@@ -26,10 +26,15 @@ def logs(run_dir: Path) -> dict[str, list[dict]]:
             data = json.loads(f.read_text())
         except (OSError, json.JSONDecodeError) as e:
             raise SwarmError(f"{f}: unreadable knowledge checkpoint ({e})") from None
-        imitation = (data.get("controller") or {}).get("imitation")
-        if imitation is not None:
-            out[data.get("robot", f.stem)] = list(imitation.get("log", []))
+        section = (data.get("controller") or {}).get(key)
+        if section is not None:
+            out[data.get("robot", f.stem)] = section
     return out
+
+
+def logs(run_dir: Path) -> dict[str, list[dict]]:
+    """Recognition logs per robot id, of every robot in the run that imitated."""
+    return {r: list(s.get("log", [])) for r, s in knowledge_sections(run_dir, "imitation").items()}
 
 
 def plot(path: Path, entries: dict[str, dict], title: str) -> Path:
