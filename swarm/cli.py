@@ -488,6 +488,17 @@ def _print_report_paths(console, out_dir: Path) -> None:
 # ---------------------------------------------------------------------------- bench
 
 
+def _only(found: dict, robot: str | None, missing: str, empty: str) -> dict:
+    """`found` (robot id -> data) cut to `robot` if given; one-line errors naming what is there."""
+    if robot is not None:
+        if robot not in found:
+            raise _fail(f"--robot {robot!r}: {missing}: {', '.join(found) or 'none'}")
+        found = {robot: found[robot]}
+    if not found:
+        raise _fail(empty)
+    return found
+
+
 @app.command()
 @user_errors
 def affordances(
@@ -511,14 +522,8 @@ def affordances(
     bad = [e for e in etas if not 0.0 <= e <= 1.0]
     if bad:
         raise _fail(f"--eta must lie in [0, 1], got {bad[0]}")
-    found = tables(run_dir)
-    if robot is not None:
-        if robot not in found:
-            raise _fail(f"--robot {robot!r}: no affordance table; robots that kept one: "
-                        f"{', '.join(found) or 'none'}")
-        found = {robot: found[robot]}
-    if not found:
-        raise _fail(f"{run_dir}: no robot of this run kept an affordance table")
+    found = _only(tables(run_dir), robot, "no affordance table; robots that kept one",
+                  f"{run_dir}: no robot of this run kept an affordance table")
     console = Console()
     out = {}
     for rid, table in found.items():
@@ -560,14 +565,8 @@ def imitation(
     from swarm.experiment.recognition import logs
     from swarm.experiment.recognition import plot as draw
 
-    found = logs(run_dir)
-    if robot is not None:
-        if robot not in found:
-            raise _fail(f"--robot {robot!r}: no imitation log; robots that imitate: "
-                        f"{', '.join(found) or 'none'}")
-        found = {robot: found[robot]}
-    if not found:
-        raise _fail(f"{run_dir}: no robot of this run imitated (imitation = true)")
+    found = _only(logs(run_dir), robot, "no imitation log; robots that imitate",
+                  f"{run_dir}: no robot of this run imitated (imitation = true)")
     console = Console()
     for rid, entries in found.items():
         console.print(f"[bold]{rid}[/]: {len(entries)} recognitions")
