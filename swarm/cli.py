@@ -442,6 +442,26 @@ def experiment_affordances(
     console.print(f"wrote:\n  {directory / 'affordances.md'}\n  {directory / 'affordances.csv'}")
 
 
+@experiment_app.command("demonstrators")
+@user_errors
+def experiment_demonstrators(
+    directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
+) -> None:
+    """Whom the robots of a mixed group imitated (§9): per condition, the share of imported
+    episodes from robots built alike and of alike imitatees, beside chance: writes
+    demonstrators.md and demonstrators.csv into DIRECTORY."""
+    from rich.console import Console
+
+    from swarm.experiment.demonstrators import aggregate, report
+
+    md, csv = report(aggregate(directory), f"# Whom the robots imitated ({directory.name})\n")
+    (directory / "demonstrators.md").write_text(md)
+    (directory / "demonstrators.csv").write_text(csv)
+    console = Console(soft_wrap=True)
+    console.print(md)
+    console.print(f"wrote:\n  {directory / 'demonstrators.md'}\n  {directory / 'demonstrators.csv'}")
+
+
 @experiment_app.command("robustness")
 @user_errors
 def experiment_robustness(

@@ -21,6 +21,10 @@ class AffordanceConfig:
     """One network per object cluster and the cluster-weighted distance (§9.7.4, Eq. 9.32)."""
     min_objects: int = param(1, lo=0, hi=100_000, integer=True)
     """Objects a robot must have been seen exploring before it is compared (ours)."""
+    explore_seconds: float = param(0.0, lo=0.0, hi=1e6)
+    """A learning robot first runs the exploration behaviours (`controller = "explorer"`) for
+    this long, so that every robot has tested and been seen testing the objects' affordances
+    before the task starts (§9.7: the robots explore the objects first); 0: no such phase."""
 
     def __post_init__(self) -> None:
         check_fields(self, "affordance")

@@ -1,7 +1,8 @@
 """Thesis metrics from a run's saved files (pure: data in, data out).
 
 An *episode* is a robot's time from one delivery to the next, the first one from the start of
-the run (§8.6.1: "the time a robot needed to catch one object and deliver it to a base").
+the run, or of the robot's task when an affordance exploration phase comes first (§8.6.1: "the
+time a robot needed to catch one object and deliver it to a base").
 Per episode: its duration, the reward under the scenario's base values, the base chosen, the
 failure signals within it (grasps lost, late commands) and, where the robot's status carries
 them, experience size and number of regions.
@@ -60,17 +61,21 @@ class Episode:
 
 
 def episodes(events: Iterable[dict], base_values: dict[str, float], robots: Sequence[str],
-             statuses: Iterable[dict] = ()) -> list[Episode]:
+             statuses: Iterable[dict] = (), task_start: dict[str, float] | None = None
+             ) -> list[Episode]:
     """Episodes of every robot from a run's events (and optional status records), in time order.
 
     A robot that was lost and came back keeps its episode clock running: the time it was away
     counts against the episode, as it would for a robot that broke down in the thesis' runs.
+    `task_start` (per robot, seconds): when its task begins (after an affordance exploration
+    phase); its first episode starts then, and what it delivered before is no episode.
     """
     by_robot_status: dict[str, list[dict]] = {r: [] for r in robots}
     for st in statuses:
         if st.get("id") in by_robot_status:
             by_robot_status[st["id"]].append(st)
-    start = {r: 0.0 for r in robots}
+    begin = {r: float((task_start or {}).get(r, 0.0)) for r in robots}
+    start = dict(begin)
     drops = {r: 0 for r in robots}
     late = {r: 0 for r in robots}
     count = {r: 0 for r in robots}
@@ -80,6 +85,8 @@ def episodes(events: Iterable[dict], base_values: dict[str, float], robots: Sequ
         if r not in start:
             continue
         kind = ev["kind"]
+        if float(ev.get("t", 0.0)) < begin[r]:
+            continue
         if kind == "dropped" and ev.get("detail", {}).get("slipped"):
             drops[r] += 1
         elif kind == "late":

@@ -47,6 +47,19 @@ def _read_jsonl(path: Path) -> list[dict]:
     return out
 
 
+def task_start(sc: cfgmod.Scenario, robots: list[str]) -> dict[str, float]:
+    """When each learning robot's task begins: after its affordance exploration phase, if any."""
+    out = {}
+    for r in robots:
+        try:
+            cfg = sc.robot(r)
+        except ConfigError:  # a robot the scenario does not name: no phase
+            continue
+        if cfg.controller == "learning":
+            out[r] = cfg.affordance.explore_seconds
+    return out
+
+
 def collect(out: Path) -> dict:
     """Load every run of the experiment in `out`: episodes, totals, per-index series, failures."""
     rec_path = out / "experiment.json"
@@ -67,7 +80,7 @@ def collect(out: Path) -> dict:
                 robots = list(summ["deliveries"]["per_robot"])
                 statuses = _read_jsonl(rd / "status.jsonl")
                 eps = metrics.episodes(_read_jsonl(rd / "events.jsonl"), values, robots,
-                                       statuses)
+                                       statuses, task_start(sc, robots))
                 totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"])
                 for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots
                     last = {st["id"]: st["extra"][key] for st in statuses

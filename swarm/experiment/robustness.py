@@ -154,13 +154,14 @@ def experiment(run_dirs: Sequence[Path], me: str, episodes: int = 35,
         curves[label] = runs
     # relative to the first episode's mean failures, over all replays of a condition (a replay
     # that happens to start with a good choice has 0 failures and no ratio of its own)
-    summary = {}
+    summary, absolute = {}, {}
     for label, runs in curves.items():
         first = float(np.nanmean([r[0] for r in runs]))
         scale = 1.0 / first if first > 0 else float("nan")
         summary[label] = [mean_ci([r[k] * scale for r in runs]) for k in range(episodes)]
+        absolute[label] = [mean_ci([r[k] for r in runs]) for k in range(episodes)]
     return {"robot": me, "runs": len(found), "repeats": repeats, "episodes": episodes,
-            "curves": curves, "summary": summary}
+            "curves": curves, "summary": summary, "absolute": absolute}
 
 
 def report(result: dict, header: str = "") -> tuple[str, str]:
@@ -175,6 +176,13 @@ def report(result: dict, header: str = "") -> tuple[str, str]:
               "| episode | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
     for k in marks:
         lines.append(f"| {k + 1} | " + " | ".join(result["summary"][lab][k].text(2) for lab in labels) + " |")
+    if "absolute" in result:
+        lines += ["", "The failure rates themselves (share of the demonstrator's successes the imitator "
+                  "fails at, mean [95 % CI]):", "",
+                  "| episode | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+        for k in marks:
+            lines.append(f"| {k + 1} | " + " | ".join(result["absolute"][lab][k].text(2) for lab in labels)
+                         + " |")
     csv = ["episode," + ",".join(f"{lab} mean,{lab} lo,{lab} hi" for lab in labels)]
     for k in range(result["episodes"]):
         csv.append(f"{k + 1}," + ",".join(

@@ -18,6 +18,13 @@ robot starts in exploration mode, where the skill layer babbles and the strategy
 each skill it notifies becomes one more action (`Strategy.add_actions`); the strategy takes
 control (§5.7) when the skill layer has nothing left to train, or after
 `skill.exploration_limit` seconds once at least one skill is reliable.
+
+With `affordance.explore_seconds` > 0 the robot first runs the affordance exploration behaviours
+(`swarm.robot.explorer`) for that long, as the robots of §9.7 explore the objects before anything
+else; its affordance observer (when it chooses by affordances) records its own tests and what it
+sees of the others' from the start. The strategy and the imitator wait meanwhile: nothing of the
+task is done, so there is nothing to learn or imitate (our choice; the thesis runs exploration and
+the task as separate experiments).
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ from swarm.imitation.imitator import Goal
 from swarm.imitation.recognize import view_of
 from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception
+from swarm.robot.explorer import ExplorerController
 from swarm.robot.imitation import make_imitator, manual_goals
 from swarm.robot.learned import LearnedSkills
 from swarm.robot.preprocess import collect_observation, push_observation
@@ -78,6 +86,13 @@ class LearningController:
             self.chooser = RandomChooser(robot.id, np.random.default_rng(int(rng.integers(2**63))))
         if self.chooser is not None:
             self.imitator.choose = self.chooser
+        self.explore_until = robot.affordance.explore_seconds
+        self.explorer: ExplorerController | None = None
+        if self.explore_until > 0 and not passive:
+            own = np.random.default_rng(int(rng.integers(2**63)))
+            self.explorer = ExplorerController(scenario, robot, own, rounds=robot.explore_rounds)
+            if self.affordances is not None:
+                self.explorer.observer = self.affordances
         self._base_radius = {b.id: b.radius for b in scenario.world.bases}
         self._rest_height = min((o.width if o.shape == "sphere" else o.height) / 2
                                 for o in scenario.world.objects) if scenario.world.objects else 0.1
@@ -116,6 +131,11 @@ class LearningController:
                                     source=f"imitation:{ep.demonstrator}", rng=self.rng)
 
     def step(self, p: Perception, motivation: MotivationState) -> Command:
+        if self.explorer is not None:
+            if p.t < self.explore_until:
+                self._state = f"affordances:{self.explorer.state()}"
+                return self.explorer.step(p)
+            self.explorer = None  # the task begins; the next skill opens the gripper as it needs
         if self.learned is not None:
             self.learned.perceive(p)
             if self.learned.exploring:

@@ -39,6 +39,14 @@ def test_episode_durations_rewards_and_failures():
     assert eps[0].reward_rate == 2.0
 
 
+def test_episodes_start_when_the_task_does():
+    # a's task begins at 12 s (after an exploration phase): its delivery at 10 s and the slip at
+    # 4 s belong to no episode, its first episode runs 12 -> 25 s; b has no phase
+    eps = episodes(LOG, VALUES, ["a", "b"], task_start={"a": 12.0})
+    assert [(e.robot, e.index, e.start, e.duration, e.drops) for e in eps] == [
+        ("b", 1, 0.0, 15.0, 0), ("a", 1, 12.0, 13.0, 0), ("b", 2, 15.0, 25.0, 0)]
+
+
 def test_status_extras_are_taken_from_the_last_status_before_the_delivery():
     statuses = [{"id": "a", "t": 5.0, "extra": {"regions": 2.0}},
                 {"id": "a", "t": 9.0, "extra": {"regions": 3.0}},

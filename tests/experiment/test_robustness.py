@@ -9,7 +9,7 @@ import pytest
 
 from swarm.affordance.table import AFFORDANCES, AffordanceTable
 from swarm.errors import SwarmError
-from swarm.experiment.robustness import experiment, failure_rate, failures, replay
+from swarm.experiment.robustness import experiment, failure_rate, failures, replay, report
 
 
 def _table() -> AffordanceTable:
@@ -53,3 +53,7 @@ def test_the_experiment_reads_run_directories_and_relates_to_the_first_episode(t
     assert set(result["summary"]) == {"0% unknown", "35% unknown", "random"}
     assert len(result["curves"]["random"]) == 2 * 3
     assert all(e.n >= 1 for e in result["summary"]["random"])
+    first = [r[0] for r in result["curves"]["random"]]
+    assert result["absolute"]["random"][0].mean == pytest.approx(sum(first) / len(first))
+    md, _ = report(result)
+    assert "The failure rates themselves" in md

@@ -71,3 +71,27 @@ def test_the_demonstrator_setting_wires_the_chooser_into_imitation():
             assert "d" in c.knowledge()["affordances"]["rows"]
     plain = LearningController(SC, SC.robots[0], np.random.default_rng(0))
     assert plain.chooser is None and plain.affordances is None
+
+
+def test_an_affordance_exploration_phase_comes_before_the_task():
+    sc = config.from_dict({**config.to_dict(SC), "robots": [
+        {"id": "r1", "controller": "learning", "imitation": True, "demonstrator": "affordance",
+         "affordance": {"explore_seconds": 5.0}}]})
+    c = LearningController(sc, sc.robots[0], np.random.default_rng(0))
+    assert c.explorer is not None and c.explorer.observer is c.affordances  # one table
+    m = build(sc.motivation, {"red": 20.0, "black": 10000.0})
+    states = []
+    for k in range(80):
+        p = perc(k)
+        c.step(p, m.perceive(p, "r1"))
+        states.append(c.state())
+    # 5 s = 50 ticks of exploring (the explorer's phases), then the strategy's skills
+    assert all(s.startswith("affordances:") for s in states[:50])
+    assert not any(s.startswith("affordances:") for s in states[50:])
+    assert c.explorer is None and c.status_extra()["experience"] >= 1
+    assert states[1] != "affordances:choose" or states[10] != "affordances:choose"  # it acted
+
+
+def test_no_exploration_phase_by_default():
+    c = LearningController(SC, SC.robots[0], np.random.default_rng(0))
+    assert c.explorer is None
