@@ -42,6 +42,10 @@ class RobotProcess:
         self._ckpt = checkpoint.path_for(run_dir, robot_id) if run_dir is not None else None
         self._next_ckpt = 0.0
         self._last_p: Perception | None = None
+        self.checkpoint_fallbacks = 0
+        """1 when this process started from the previous checkpoint because the newest was bad."""
+        self.checkpoint_failures = 0
+        """Checkpoint writes that failed (the old checkpoint was kept)."""
         if self._ckpt is not None:
             self._restore()
         self.lockstep = scenario.world.clock == "lockstep"
@@ -57,9 +61,14 @@ class RobotProcess:
         self._last_t: float | None = None
 
     def _restore(self) -> None:
-        data = checkpoint.load(self._ckpt, self.id)
-        if data is None:
+        loaded = checkpoint.load(self._ckpt, self.id)
+        if loaded is None:
             return
+        data = loaded.data
+        if loaded.fallback is not None:
+            self.checkpoint_fallbacks = 1
+            log.warning("robot %s: %s; continuing from the previous checkpoint %s (t = %.1f s)",
+                        self.id, loaded.fallback, loaded.path, data["t"])
         if data["controller"] is not None and hasattr(self.controller, "restore"):
             self.controller.restore(data["controller"])
         self.motivation.restore(MotivationState.from_dict(data["motivation"]))
@@ -70,8 +79,13 @@ class RobotProcess:
         if self._ckpt is None or self._last_p is None:
             return
         knowledge = getattr(self.controller, "knowledge", None)
-        checkpoint.save(self._ckpt, self.id, self._last_p.tick, self._last_p.t,
-                        knowledge() if knowledge else None, self.motivation.state.to_dict())
+        try:
+            checkpoint.save(self._ckpt, self.id, self._last_p.tick, self._last_p.t,
+                            knowledge() if knowledge else None, self.motivation.state.to_dict())
+        except checkpoint.CheckpointWriteError as e:
+            self.checkpoint_failures += 1
+            log.error("robot %s: %s; the previous checkpoint is kept (%d failed writes)",
+                      self.id, e, self.checkpoint_failures)
 
     def _next(self, timeout: float) -> Perception | None:
         try:
@@ -109,6 +123,8 @@ class RobotProcess:
                 dropped=self.node.drops.total, restarts=self.restarts,
                 extra={"wellbeing": m.wellbeing, "mu": m.mu[m.active], "reward": self.reward,
                        "active_drive": float(m.active),
+                       "checkpoint_fallbacks": float(self.checkpoint_fallbacks),
+                       "checkpoint_failures": float(self.checkpoint_failures),
                        **self.controller.status_extra()}))
 
     def run(self, stop: threading.Event) -> None:

@@ -1,0 +1,68 @@
+"""Faults survived with real processes (issue 8): damaged and unwritable knowledge checkpoints."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import pytest
+
+from tests.integration.conftest import CONFIGS, pids, swarm_bg, watching_status
+
+pytestmark = pytest.mark.integration
+
+
+def _learning_config(tmp_path):
+    cfg = tmp_path / "learn.toml"
+    cfg.write_text((CONFIGS / "ctf1.toml").read_text().replace(
+        'controller = "scripted"', 'controller = "learning"\ncheckpoint_period = 2.0'))
+    return cfg
+
+
+def test_a_corrupt_checkpoint_falls_back_to_the_previous_good_one(tmp_path, endpoint):
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "40", "--run-dir", str(rd),
+                    "--listen", endpoint, "--quiet")
+    ckpt = rd / "knowledge" / "r1.json"
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: st.extra.get("experience", 0) >= 8 and st.t > 6, timeout=90)
+            pid = pids(rd)["r1"]
+            os.kill(pid, signal.SIGSTOP)  # no checkpoint is written while we damage it
+            prev = json.loads((rd / "knowledge" / "r1.json.prev").read_text())
+            text = ckpt.read_text()
+            ckpt.write_text(text[: len(text) // 2])  # truncated, as by a crash mid-write elsewhere
+            os.kill(pid, signal.SIGKILL)
+            _, after = statuses.wait(lambda k, st: st.restarts == 1, timeout=90)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert after.extra["checkpoint_fallbacks"] == 1.0
+    # it continued from the previous checkpoint's knowledge, not from nothing
+    assert after.extra["experience"] >= len(prev["controller"]["strategies"][0]["labels"]) >= 1
+    log = (rd / "logs" / "robot-r1.log").read_text()
+    assert "continuing from the previous checkpoint" in log and "cannot read checkpoint" in log
+
+
+def test_a_failed_checkpoint_write_keeps_the_old_one_and_is_reported(tmp_path, endpoint):
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "25", "--run-dir", str(rd),
+                    "--listen", endpoint, "--quiet")
+    ckpt = rd / "knowledge" / "r1.json"
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: ckpt.exists() and st.t > 3, timeout=90)
+            (rd / "knowledge" / "r1.json.tmp").mkdir()  # every further write fails, as on a full disk
+            kept = ckpt.read_bytes()
+            _, st = statuses.wait(lambda k, st: st.extra.get("checkpoint_failures", 0) >= 2, timeout=60)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err  # the robot kept running
+    assert ckpt.read_bytes() == kept
+    assert json.loads(kept)["checksum"]
+    assert "the previous checkpoint is kept" in (rd / "logs" / "robot-r1.log").read_text()
