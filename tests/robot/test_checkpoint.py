@@ -17,7 +17,8 @@ def test_round_trip_keeps_the_previous_checkpoint(tmp_path):
     _save(path, 1.0)
     _save(path, 2.0)
     got = ck.load(path, "r1")
-    assert got.fallback is None and got.data["t"] == 2.0 and got.data["controller"] == {"strategies": [{"x": 2.0}]}
+    assert got.fallback is None and got.data["t"] == 2.0
+    assert got.data["controller"] == {"strategies": [{"x": 2.0}]}
     assert json.loads(ck.previous(path).read_text())["t"] == 1.0
     assert not path.with_name("r1.json.tmp").exists()
 
