@@ -66,3 +66,49 @@ def test_a_failed_checkpoint_write_keeps_the_old_one_and_is_reported(tmp_path, e
     assert ckpt.read_bytes() == kept
     assert json.loads(kept)["checksum"]
     assert "the previous checkpoint is kept" in (rd / "logs" / "robot-r1.log").read_text()
+
+
+def test_a_fleet_keeps_delivering_under_random_bytes_on_every_key(tmp_path, endpoint):
+    """Random payloads on every key the fleet uses (perception, command, status, knowledge, events,
+    truth, and a robot nobody knows) while it runs: dropped and counted, nothing restarts, the
+    robot still delivers."""
+    import threading
+
+    import numpy as np
+
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(CONFIGS / "ctf1.toml"), "--seed", "3", "--wall-seconds", "20",
+                    "--run-dir", str(rd), "--listen", endpoint, "--quiet")
+    stop = threading.Event()
+    sent = [0]
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: True)
+            k = node.keys
+            pubs = [node.publisher(key, lossless=False) for key in (
+                k.perception("r1"), k.cmd("r1"), k.status("r1"), k.knowledge("r1"), k.events(), k.truth(),
+                k.cmd("ghost"), k.perception("ghost"))]
+            rng = np.random.default_rng(0)
+
+            def noise():
+                while not stop.is_set():
+                    for pub in pubs:
+                        pub.put_raw(rng.bytes(int(rng.integers(0, 300))))
+                        sent[0] += 1
+                    stop.wait(0.005)
+
+            t = threading.Thread(target=noise, daemon=True)
+            t.start()
+            out, err = proc.communicate(timeout=120)
+            stop.set()
+            t.join(5)
+    finally:
+        stop.set()
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    s = json.loads((rd / "summary.json").read_text())
+    assert sent[0] > 1000
+    assert s["deliveries"]["total"] >= 1
+    assert s["restarts"]["r1"] == 0
+    assert s["dropped_messages"]["world"] > 100 and s["dropped_messages"]["robots"]["r1"] > 100
