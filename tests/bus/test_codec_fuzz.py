@@ -21,8 +21,13 @@ FUZZ = settings(max_examples=1000, deadline=None, derandomize=True,
 
 scalars = (st.none() | st.booleans() | st.integers(-2**64, 2**64 - 1)
            | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=40) | st.binary(max_size=40))
-values = st.recursive(scalars, lambda inner: st.lists(inner, max_size=6)
-                      | st.dictionaries(st.text(max_size=8) | st.integers(), inner, max_size=6), max_leaves=30)
+
+
+def containers(inner):
+    return st.lists(inner, max_size=6) | st.dictionaries(st.text(max_size=8) | st.integers(), inner, max_size=6)
+
+
+values = st.recursive(scalars, containers, max_leaves=30)
 
 
 def check(data: bytes, cls: type) -> None:
