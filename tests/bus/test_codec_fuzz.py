@@ -24,7 +24,8 @@ scalars = (st.none() | st.booleans() | st.integers(-2**64, 2**64 - 1)
 
 
 def containers(inner):
-    return st.lists(inner, max_size=6) | st.dictionaries(st.text(max_size=8) | st.integers(), inner, max_size=6)
+    keys = st.text(max_size=8) | st.integers()
+    return st.lists(inner, max_size=6) | st.dictionaries(keys, inner, max_size=6)
 
 
 values = st.recursive(scalars, containers, max_leaves=30)
