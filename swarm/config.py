@@ -363,6 +363,8 @@ def _check(sc: Scenario) -> None:
 
     if not sc.robots:
         raise ConfigError("robots: at least one [[robots]] entry is required")
+    if sc.bus.zenoh_config is not None and not Path(sc.bus.zenoh_config).is_file():
+        raise ConfigError(f"bus.zenoh_config: file not found: {sc.bus.zenoh_config}")
     ids = [r.id for r in sc.robots]
     for rid in ids:
         if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", rid):
