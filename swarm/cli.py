@@ -170,6 +170,43 @@ def up(
     raise typer.Exit(code)
 
 
+@app.command()
+@user_errors
+def replay(
+    run_dir: Annotated[Path, typer.Argument(help="Directory of a finished lockstep `swarm up` run.")],
+    out: Annotated[Path | None, typer.Option(
+        help="Where to write the re-run (default: RUN_DIR/replay).")] = None,
+    check: Annotated[bool, typer.Option(help="Re-run and compare the events.")] = True,
+    gif: Annotated[Path | None, typer.Option(help="Also draw the run as a top-down GIF here.")] = None,
+    frames: Annotated[int, typer.Option(help="At most this many frames in the GIF.")] = 200,
+) -> None:
+    """Re-run a recorded lockstep run from its config and seed and check that the events match
+    (saying where they first differ); --gif draws the run from its recorded truth."""
+    from rich.console import Console
+
+    from swarm.fleet.replay import animate, recorded_run, rerun
+
+    console = Console(soft_wrap=True)
+    if frames < 1:
+        raise SwarmError(f"--frames: {frames} is out of range; use a positive integer")
+    code = 0
+    if check:
+        recorded_run(run_dir)  # fails before anything starts if the run cannot be replayed
+        target = out or run_dir / "replay"
+        rc, diff = rerun(run_dir, target)
+        if rc != 0:
+            raise SwarmError(f"the re-run failed (exit code {rc}); see {target / 'logs'}")
+        if diff is None:
+            console.print(f"replay matches: every event of {run_dir} happened again ({target})")
+        else:
+            console.print(f"replay differs: {diff.text()} ({target})")
+            code = 1
+    if gif is not None:
+        n = animate(run_dir, gif, max_frames=frames)
+        console.print(f"wrote {gif} ({n} frames)")
+    raise typer.Exit(code)
+
+
 def _print_summary(console, s: dict) -> None:
     d = s["deliveries"]
     per_base = ", ".join(f"{b} {n}" for b, n in d["per_base"].items())

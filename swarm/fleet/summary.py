@@ -55,6 +55,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
             "config": str(rd / "config.toml"),
             "events": str(rd / "events.jsonl"),
             "status": str(rd / "status.jsonl"),
+            "truth": str(rd / "truth.jsonl"),
             "summary": str(rd / "summary.json"),
             **({"arena": str(rd / "arena.png")} if (rd / "arena.png").exists() else {}),
             "logs": str(rd / "logs"),

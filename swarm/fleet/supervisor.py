@@ -60,6 +60,13 @@ def event_record(ev: WorldEvent) -> dict:
             "object": ev.object, "base": ev.base, "detail": ev.detail, "wall": ev.wall}
 
 
+def truth_record(tr: Truth) -> dict:
+    """The truth.jsonl line of a ground-truth message (for `swarm replay --gif`)."""
+    return {"tick": tr.tick, "t": round(tr.t, 6),
+            "robots": [[r.id, round(r.x, 4), round(r.y, 4), round(r.yaw, 4), r.led] for r in tr.robots],
+            "objects": [[o.id, round(o.x, 4), round(o.y, 4), round(o.z, 4)] for o in tr.objects]}
+
+
 def status_record(st: RobotStatus) -> dict:
     """The status.jsonl line of a robot status (telemetry: may miss a message under load)."""
     return {"id": st.id, "tick": st.tick, "t": round(st.t, 6), "controller": st.controller,
@@ -157,6 +164,7 @@ class Supervisor:
 
     def _on_truth(self, _key: str, tr: Truth) -> None:
         with self._lock:
+            self._truth_file.write(json.dumps(truth_record(tr)) + "\n")
             self.tick, self.sim_t = max(self.tick, tr.tick), max(self.sim_t, tr.t)
 
     def _on_alive(self, role: str, ident: str, present: bool) -> None:
@@ -203,6 +211,7 @@ class Supervisor:
         cfg_path.write_text(cfgmod.dumps_toml(resolved))
         self._events_file = open(rd / "events.jsonl", "a")
         self._status_file = open(rd / "status.jsonl", "a")
+        self._truth_file = open(rd / "truth.jsonl", "a")
         keys = node.keys
         node.subscribe(keys.events(), WorldEvent, self._on_event)
         node.subscribe(keys.all_status(), RobotStatus, self._on_status)
@@ -259,6 +268,7 @@ class Supervisor:
             node.close()
             self._events_file.close()
             self._status_file.close()
+            self._truth_file.close()
         interrupted = signalled is not None
         if world_code not in (0, None) and not self.failures and not interrupted:
             self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
