@@ -212,6 +212,9 @@ class RobotConfig:
     """Whether the supervisor restarts this robot's process when it dies."""
     restart_limit: int = _p(5, lo=0, hi=1000)
     """Most restarts per robot in one run."""
+    hang_limit: float = _p(30.0, lo=0.5, hi=86400.0)
+    """Wall seconds a robot may stay late (the world waiting on its command) without sending a
+    status before the supervisor takes it as hung, kills it and restarts it per `restart`."""
     status_period: float = _p(1.0, lo=0.05, hi=60.0)
     """Simulated seconds between two status messages."""
     checkpoint_period: float = _p(10.0, lo=0.1, hi=3600.0)

@@ -75,6 +75,14 @@ class Child:
             self.proc.terminate()
             self._terminated = True
 
+    def kill(self) -> int | None:
+        """SIGKILL (a hung process does not answer SIGTERM) and reap it; its exit code."""
+        if self.proc is None:
+            return None
+        if self.proc.poll() is None:
+            self.proc.kill()
+        return self.proc.wait()
+
     def stop(self, timeout: float = 5.0, grace: float = 0.0) -> int | None:
         """Wait `grace` s for it to exit by itself, SIGTERM (once), SIGKILL after `timeout`."""
         if self.proc is None:

@@ -52,6 +52,9 @@ class RobotView:
     """"attempts / traces / imported interactions" of a robot that imitates (§8), else empty."""
     _tick: int = -1
     _wall: float = 0.0
+    late_since: float | None = None
+    """Monotonic time of its first late command since its last status (None: not late)."""
+    hangs: int = 0
 
 
 def event_record(ev: WorldEvent) -> dict:
@@ -142,6 +145,8 @@ class Supervisor:
                     v.deliveries += 1
             elif ev.kind == "late" and v:
                 v.late += 1
+                if v.late_since is None:
+                    v.late_since = time.monotonic()
             elif ev.kind == "start":
                 self.started_wall = time.monotonic()
             elif ev.kind == "end":
@@ -159,6 +164,7 @@ class Supervisor:
             if v._tick >= 0 and st.tick > v._tick and now > v._wall:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
+            v.late_since = None
             v.controller, v.state, v.led, v.dropped = st.controller, st.state, st.led, st.dropped
             v.imitation = imitation_cell(st.extra)
 
@@ -195,6 +201,17 @@ class Supervisor:
             self._events_file.write(json.dumps(event_record(ev)) + "\n")
             self._events_file.flush()
             self.views[rid].restarts = child.restarts
+
+    def _record_hang(self, child: Child, rid: str, late_for: float) -> None:
+        log.warning("robot %s late for %.1f s without a status: hung; killing it", rid, late_for)
+        ev = WorldEvent("hung", self.tick, self.sim_t, robot=rid, wall=time.time(),
+                        detail={"late_seconds": round(late_for, 3), "pid": float(child.pid or -1)})
+        with self._lock:
+            self._events_file.write(json.dumps(event_record(ev)) + "\n")
+            self._events_file.flush()
+            v = self.views[rid]
+            v.hangs += 1
+            v.late_since = None
 
     def run(self) -> int:
         """Run the fleet to its end; the exit code (0, 1 on a failure, 130/143 on a signal)."""
@@ -285,10 +302,14 @@ class Supervisor:
     def _check_robot(self, rid: str, c: Child, children: list[Child]) -> None:
         code = c.poll()
         v = self.views[rid]
+        policy = self.sc.robot(rid)
+        if (code is None and not v.failed and v.late_since is not None
+                and time.monotonic() - v.late_since > policy.hang_limit):
+            self._record_hang(c, rid, time.monotonic() - v.late_since)
+            code = c.kill()
         if code is None or v.failed:
             return
         c.exit_codes.append(code)
-        policy = self.sc.robot(rid)
         if policy.restart == "always" and c.restarts < policy.restart_limit:
             c.restarts += 1
             log.warning("robot %s exited with code %s; restarting (%d)", rid, code, c.restarts)

@@ -112,3 +112,33 @@ def test_a_fleet_keeps_delivering_under_random_bytes_on_every_key(tmp_path, endp
     assert s["deliveries"]["total"] >= 1
     assert s["restarts"]["r1"] == 0
     assert s["dropped_messages"]["world"] > 100 and s["dropped_messages"]["robots"]["r1"] > 100
+
+
+def test_a_hung_robot_is_waited_for_reported_late_and_restarted(tmp_path, endpoint):
+    """SIGSTOP of a robot: the lockstep deadline keeps the world stepping (late commands), and
+    past its hang_limit the supervisor kills and restarts it; the run completes."""
+    cfg = tmp_path / "hang.toml"
+    text = (CONFIGS / "ctf1.toml").read_text()
+    text = text.replace('clock = "lockstep"', 'clock = "lockstep"\nlockstep_deadline = 0.1')
+    cfg.write_text(text.replace('controller = "scripted"', 'controller = "scripted"\nhang_limit = 3.0'))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "60", "--run-dir", str(rd), "--listen", endpoint, "--quiet")
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: st.t > 2, timeout=90)
+            os.kill(pids(rd)["r1"], signal.SIGSTOP)
+            _, after = statuses.wait(lambda k, st: st.restarts == 1, timeout=90)
+        out, err = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
+    kinds = [e["kind"] for e in evs]
+    assert "late" in kinds and "hung" in kinds and "restart" in kinds
+    assert kinds.index("late") < kinds.index("hung") < kinds.index("restart")
+    hung = evs[kinds.index("hung")]
+    assert hung["robot"] == "r1" and hung["detail"]["late_seconds"] > 3.0
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["hangs"]["r1"] == 1 and s["restarts"]["r1"] == 1
+    assert s["late_commands"]["total"] >= 10
