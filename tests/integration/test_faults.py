@@ -122,7 +122,8 @@ def test_a_hung_robot_is_waited_for_reported_late_and_restarted(tmp_path, endpoi
     text = text.replace('clock = "lockstep"', 'clock = "lockstep"\nlockstep_deadline = 0.1')
     cfg.write_text(text.replace('controller = "scripted"', 'controller = "scripted"\nhang_limit = 3.0'))
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(cfg), "--sim-seconds", "60", "--run-dir", str(rd), "--listen", endpoint, "--quiet")
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "60", "--run-dir", str(rd), "--listen", endpoint,
+                    "--quiet")
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: st.t > 2, timeout=90)
