@@ -262,7 +262,10 @@ def world(
     episodes: Annotated[int | None, typer.Option(
         help="Stop when every robot has delivered this many objects.")] = None,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
-    run_dir: Annotated[Path | None, typer.Option(help="Where to write arena.png.")] = None,
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Where to write arena.png and the state snapshots (world_state.json).")] = None,
+    resume_tick: Annotated[int | None, typer.Option(
+        help="Go on from RUN_DIR/world_state.json with the clock at this tick (a restart).")] = None,
     zenoh_config: ZenohCfgOpt = None,
     connect_timeout: ConnectTimeoutOpt = 5.0,
 ) -> None:
@@ -290,7 +293,10 @@ def world(
               sc.bus.fleet) as node:
         from world.process import WorldProcess
 
-        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes, stop)
+        if resume_tick is not None and (run_dir is None or resume_tick < 0):
+            raise SwarmError("--resume-tick needs --run-dir (where world_state.json is) and a tick >= 0")
+        wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes, stop,
+                          resume_tick=resume_tick)
         running.append(wp)
         try:
             counters = wp.run()

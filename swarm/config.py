@@ -119,6 +119,11 @@ class WorldConfig:
     """Whether a delivered object reappears at a random free place."""
     truth_every: int = _p(10, lo=1, hi=100000)
     """Publish world/truth every this many ticks."""
+    snapshot_every: int = _p(100, lo=1, hi=10_000_000)
+    """Write the world's state (`world_state.json` in the run directory) every this many ticks,
+    so that a world process that dies can be restarted from it."""
+    restart_limit: int = _p(3, lo=0, hi=1000)
+    """Most restarts of the world process in one run (from its last snapshot)."""
 
 
 LIFT_HEIGHT = 0.08

@@ -26,6 +26,7 @@ EVENT_KINDS = (
     "robot_joined",  # robot came (back) alive
     "robot_gone",  # the world stopped waiting for a lost robot (lockstep, world.rejoin_timeout)
     "restart",  # supervisor restarted a robot process
+    "world_resumed",  # a restarted world went on from its last snapshot; detail: the gap
     "hung",  # supervisor killed a robot that stayed late past its hang_limit (then "restart")
     "end",  # world finished; detail holds its counters
 )

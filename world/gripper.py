@@ -152,6 +152,10 @@ class Gripper:
         p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=c)
         log.debug("robot body %d seized object %d", self.robot_body, obj.id)
 
+    def seize(self, obj: ObjectBody) -> None:
+        """Hold `obj` from where it is now, whatever the command (restoring a world snapshot)."""
+        self._grasp(obj)
+
     def release(self) -> ObjectBody | None:
         """Let go of the held object (if any); the gripper stays closed. Returns the object."""
         obj = self.held

@@ -11,7 +11,9 @@ PyBullet is touched from the main thread alone.
 
 from __future__ import annotations
 
+import json
 import logging
+import os
 import threading
 import time
 from pathlib import Path
@@ -24,13 +26,17 @@ from swarm.seeding import world_rng
 
 log = logging.getLogger(__name__)
 
+SNAPSHOT = "world_state.json"
+"""The world's last state snapshot in the run directory (`world.snapshot_every`)."""
+
 
 class WorldProcess:
     """Wires a Simulation to the bus; `run()` until the stop rule or `stop()`."""
 
     def __init__(self, scenario: Scenario, node: Node, seed: int,
                  sim_seconds: float | None = None, run_dir: Path | None = None,
-                 episodes: int | None = None, stop: threading.Event | None = None):
+                 episodes: int | None = None, stop: threading.Event | None = None,
+                 resume_tick: int | None = None):
         from world.sim import Simulation  # heavy import, only in the world process
 
         self.sc = scenario
@@ -62,8 +68,53 @@ class WorldProcess:
                            for r in self.sim.robot_ids}
         self._events_pub = node.publisher(self.keys.events(), lossless=True)
         self._truth_pub = node.publisher(self.keys.truth(), lossless=False)
+        self.resumed_from: int | None = None
+        """Tick of the snapshot this process started from (None: a fresh start)."""
+        if resume_tick is not None:
+            self._resume(resume_tick)
         node.subscribe(self.keys.all_cmds(), Command, self._on_cmd)
         node.watch_alive(self.keys.all_alive("robot"), self._on_alive)
+
+    # ------------------------------------------------------------- snapshots
+
+    def snapshot_path(self) -> Path | None:
+        return None if self.run_dir is None else Path(self.run_dir) / SNAPSHOT
+
+    def _write_snapshot(self) -> None:
+        """The world's state and counters, atomically (temporary file, fsync, rename)."""
+        path = self.snapshot_path()
+        if path is None:
+            return
+        data = {"format": "swarm.world.state", "version": 1, "sim": self.sim.snapshot(),
+                "delivered": self._delivered, "late": self.late, "deliveries": self.deliveries}
+        tmp = path.with_name(path.name + ".tmp")
+        try:
+            with open(tmp, "w") as f:
+                json.dump(data, f, separators=(",", ":"))
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        except OSError as e:
+            log.error("cannot write the world snapshot %s: %s; the previous one is kept", path, e)
+
+    def _resume(self, tick: int) -> None:
+        """Start from the last snapshot, with the clock at `tick` (after the last tick anyone
+        saw, so that time runs on for the robots); the ticks in between are the gap."""
+        path = self.snapshot_path()
+        if path is None or not path.exists():
+            raise StartupError(f"cannot resume: no world snapshot {path} (give --run-dir of the run)")
+        try:
+            data = json.loads(path.read_text())
+            self.sim.restore(data["sim"])
+        except (OSError, ValueError, KeyError, TypeError) as e:
+            raise StartupError(f"cannot resume from {path}: {e}") from None
+        self.resumed_from = self.sim.tick
+        self.sim.tick = max(int(tick), self.sim.tick)
+        self._delivered = {str(k): int(v) for k, v in data.get("delivered", {}).items()}
+        self.late = int(data.get("late", 0))
+        self.deliveries = int(data.get("deliveries", 0))
+        log.warning("world resumed from its snapshot of tick %d at tick %d (%d ticks lost)",
+                    self.resumed_from, self.sim.tick, self.sim.tick - self.resumed_from)
 
     # ------------------------------------------------------------- zenoh threads
 
@@ -194,7 +245,13 @@ class WorldProcess:
         self._wait_for_robots()
         wall0 = time.monotonic()
         period = self.sc.world.control_period
-        self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
+        if self.resumed_from is None:
+            self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
+            self._write_snapshot()  # a world that dies before the first periodic one can resume
+        else:
+            self._emit(WorldEvent("world_resumed", self.sim.tick, self.sim.t, detail={
+                "snapshot_tick": float(self.resumed_from),
+                "lost_ticks": float(self.sim.tick - self.resumed_from)}))
         while not self._stop.is_set():
             if self.sim_seconds is not None and self.sim.t >= self.sim_seconds - 1e-9:
                 break
@@ -221,6 +278,8 @@ class WorldProcess:
                 self._emit(ev)
             if self.sim.tick % self.sc.world.truth_every == 0:
                 self._truth_pub.put(self.sim.truth())
+            if self.sim.tick % self.sc.world.snapshot_every == 0:
+                self._write_snapshot()
             if not self.lockstep:
                 ahead = wall0 + self.sim.tick * period - time.monotonic()
                 if ahead > 0:

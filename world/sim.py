@@ -56,6 +56,7 @@ from world.arena import (
     initial_places,
     object_name,
     place_object,
+    wake,
 )
 from world.body import G, RobotBody
 from world.engine import pybullet as p
@@ -344,6 +345,63 @@ class Simulation:
         self._obj_orn[j] = p.getQuaternionFromEuler([0, 0, yaw])
         self._obj_yaw[j] = yaw_from_quaternions(self._obj_orn[j])[0]
         return x, y
+
+    # ------------------------------------------------------------------ snapshots
+
+    def snapshot(self) -> dict:
+        """The state needed to go on after a crash (plain data for JSON): the tick, every body's
+        pose and velocity, the robots' commands and grippers (what they hold), who touched each
+        object last, which base holds it, and the respawn generator's state."""
+        c = self._client
+
+        def body_state(body: int) -> list[list[float]]:
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=c)
+            vel, ang = p.getBaseVelocity(body, physicsClientId=c)
+            return [list(pos), list(orn), list(vel), list(ang)]
+
+        robots = []
+        for body, grip, cmd in zip(self._robots, self._grippers, self._cmds):
+            robots.append({"body": body_state(body.body), "motor": list(cmd.motor), "grip": cmd.grip,
+                           "lift": cmd.lift, "led": cmd.led, "gripper": grip.state,
+                           "lift_target": grip.lift_target, "height": grip.height,
+                           "held": grip.held.id if grip.held is not None else -1})
+        return {"tick": self.tick, "robots": robots,
+                "objects": [body_state(o.body) for o in self._objects],
+                "last_toucher": list(self._last_toucher), "in_base": self._in_base.tolist(),
+                "rng": self._rng.bit_generator.state}
+
+    def restore(self, snap: dict) -> None:
+        """Put the world back into the state of `snapshot()` (of the same scenario).
+
+        Choice: a held object is seized again from its restored pose, so the grasp keeps the
+        relative pose it had; a lift in mid-motion resumes from the snapshot's height."""
+        c = self._client
+        if len(snap["robots"]) != len(self._robots) or len(snap["objects"]) != len(self._objects):
+            raise ValueError("the snapshot is of another scenario (robot or object count differs)")
+
+        def put(body: int, st: list[list[float]]) -> None:
+            p.resetBasePositionAndOrientation(body, st[0], st[1], physicsClientId=c)
+            p.resetBaseVelocity(body, st[2], st[3], physicsClientId=c)
+
+        for g in self._grippers:
+            g.release()
+        for o, st in zip(self._objects, snap["objects"]):
+            put(o.body, st)
+            wake(c, o)
+        for i, (body, grip, rs) in enumerate(zip(self._robots, self._grippers, snap["robots"])):
+            put(body.body, rs["body"])
+            self._cmds[i] = Command(tick=int(snap["tick"]), motor=tuple(rs["motor"]), grip=bool(rs["grip"]),
+                                    lift=bool(rs["lift"]), led=float(rs["led"]))
+            grip.lift_target, grip.height = bool(rs["lift_target"]), float(rs["height"])
+            if rs["held"] >= 0:
+                grip.seize(self._objects[int(rs["held"])])
+            grip.state = rs["gripper"]
+        self._last_toucher = [int(v) for v in snap["last_toucher"]]
+        self._in_base = np.asarray(snap["in_base"], dtype=self._in_base.dtype)
+        self._rng.bit_generator.state = snap["rng"]
+        self.tick = int(snap["tick"])
+        self._pending = [[] for _ in self.robot_ids]
+        self._read_state()
 
     # ------------------------------------------------------------------ outputs
 

@@ -49,6 +49,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         },
         "restarts": {c.name: c.restarts for c in children if c.name != "world"},
         "hangs": {r: v.hangs for r, v in views.items()},
+        "world_restarts": next((c.restarts for c in children if c.name == "world"), 0),
         "exit_codes": {c.name: c.exit_codes + ([c.poll()] if c.poll() is not None else [])
                        for c in children},
         "router": sup.listen,

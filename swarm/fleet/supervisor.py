@@ -202,6 +202,25 @@ class Supervisor:
             self._events_file.flush()
             self.views[rid].restarts = child.restarts
 
+    def _restart_world(self, world: Child, world_args: list[str], code: int, children: list[Child]) -> None:
+        """The world died before the end: start it again from its last snapshot, with the clock
+        after every tick anyone can have seen (the last truth or event tick + truth_every)."""
+        world.exit_codes.append(code)
+        world.restarts += 1
+        with self._lock:
+            resume = self.tick + self.sc.world.truth_every
+        log.warning("world exited with code %s; restarting it from its snapshot at tick %d (%d)",
+                    code, resume, world.restarts)
+        world.argv = swarm_argv(*world_args, "--resume-tick", str(resume))
+        world.start()
+        ev = WorldEvent("restart", self.tick, self.sim_t, robot="", wall=time.time(),
+                        detail={"exit_code": float(code), "restarts": float(world.restarts),
+                                "world": 1.0, "resume_tick": float(resume)})
+        with self._lock:
+            self._events_file.write(json.dumps(event_record(ev)) + "\n")
+            self._events_file.flush()
+        self._write_processes(children)
+
     def _record_hang(self, child: Child, rid: str, late_for: float) -> None:
         log.warning("robot %s late for %.1f s without a status: hung; killing it", rid, late_for)
         ev = WorldEvent("hung", self.tick, self.sim_t, robot=rid, wall=time.time(),
@@ -260,6 +279,9 @@ class Supervisor:
                     world.terminate()  # the world finishes its tick and sends `end`
                 code = world.poll()
                 if code is not None and not self._ended.wait(1.0):
+                    if world.restarts < self.sc.world.restart_limit and not world._terminated:
+                        self._restart_world(world, world_args, code, children)
+                        continue
                     self.failures.append(f"world exited with code {code} before the end "
                                          f"(see {world.log_path})")
                     break

@@ -143,3 +143,37 @@ def test_a_hung_robot_is_waited_for_reported_late_and_restarted(tmp_path, endpoi
     s = json.loads((rd / "summary.json").read_text())
     assert s["completed"] and s["hangs"]["r1"] == 1 and s["restarts"]["r1"] == 1
     assert s["late_commands"]["total"] >= 10
+
+
+def test_a_killed_world_is_restarted_from_its_snapshot_and_the_run_completes(tmp_path, endpoint):
+    """SIGKILL of the world: the supervisor restarts it from world_state.json; the robot keeps its
+    process and knowledge and goes on when perception returns; the gap is an event."""
+    cfg = tmp_path / "w.toml"
+    text = _learning_config(tmp_path).read_text()
+    cfg.write_text(text.replace('clock = "lockstep"', 'clock = "lockstep"\nsnapshot_every = 20'))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "90", "--run-dir", str(rd), "--listen", endpoint,
+                    "--quiet")
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            _, before = statuses.wait(lambda k, st: st.t > 30, timeout=120)
+            snap = json.loads((rd / "world_state.json").read_text())
+            os.kill(pids(rd)["world"], signal.SIGKILL)
+            _, after = statuses.wait(lambda k, st: st.t > before.t + 20, timeout=120)
+        out, err = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    assert snap["format"] == "swarm.world.state" and snap["sim"]["tick"] % 20 == 0
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["sim_seconds"] == pytest.approx(90.0)
+    assert s["world_restarts"] == 1 and s["restarts"]["r1"] == 0
+    evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
+    restart = next(e for e in evs if e["kind"] == "restart" and e["detail"].get("world"))
+    resumed = next(e for e in evs if e["kind"] == "world_resumed")
+    assert resumed["tick"] == restart["detail"]["resume_tick"]
+    assert 0 < resumed["detail"]["lost_ticks"] <= 20 + 10 + 20  # snapshot period, truth period, slack
+    ticks = [e["tick"] for e in evs if e["kind"] not in ("restart",)]
+    assert ticks == sorted(ticks), "time runs on for the robots after the restart"
+    assert after.restarts == 0 and after.extra["experience"] >= before.extra["experience"]

@@ -192,3 +192,27 @@ def test_other_seed_other_world(make_scenario):
     sc = _scenario(make_scenario)
     with Simulation(sc, np.random.default_rng(11)) as a, Simulation(sc, np.random.default_rng(12)) as b:
         assert a.truth() != b.truth()
+
+
+def test_a_snapshot_restores_poses_grasps_and_the_respawn_generator(make_sim, drive):
+    import json
+
+    a = _pusher_scene(make_sim, respawn=True)
+    drive(a, 1, {"b": Command(0, grip=True)})
+    drive(a, 10, {"b": Command(0, motor=(0.5, 0.2), grip=True)})
+    snap = json.loads(json.dumps(a.snapshot()))  # it must survive JSON
+    b = _pusher_scene(make_sim, respawn=True)
+    b.restore(snap)
+    assert b.tick == a.tick
+    ta, tb = a.truth(), b.truth()
+    for ra, rb in zip(ta.robots, tb.robots):
+        assert (rb.x, rb.y, rb.yaw) == pytest.approx((ra.x, ra.y, ra.yaw), abs=1e-6)
+    assert (tb.objects[0].x, tb.objects[0].y) == pytest.approx((ta.objects[0].x, ta.objects[0].y), abs=1e-6)
+    assert b.perceptions()["b"].self_state.holding == 0  # the grasp came back
+    # both go on alike: the held object is delivered and respawned at the same place
+    cmd = {"b": Command(0, motor=(1.0, 0.0), grip=True)}
+    ea, eb = drive(a, 80, cmd), drive(b, 80, cmd)
+    assert [(e.kind, e.tick) for e in ea] == [(e.kind, e.tick) for e in eb] and ea
+    assert ea[-1].detail == pytest.approx(eb[-1].detail, abs=1e-3)
+    with pytest.raises(ValueError, match="another scenario"):
+        b.restore({**snap, "objects": []})
