@@ -239,7 +239,9 @@ def router(
     """Run a Zenoh router for fleets spread over several machines (Ctrl-C to stop)."""
     from swarm.bus.node import Node
     from swarm.bus.session import SessionSpec
+    from swarm.fleet.spawn import die_with_parent
 
+    die_with_parent()  # as `swarm up`'s router: gone with the supervisor
     eps = tuple(listen or ("tcp/0.0.0.0:7447",))
     spec = SessionSpec(mode="router", listen=eps, connect=tuple(connect or ()),
                        multicast_scouting=multicast,

@@ -47,7 +47,8 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
             "duplicate_cmds": int(end.get("duplicate_cmds", 0)),
             "robots": {r: v.dropped for r, v in views.items()},
         },
-        "restarts": {c.name: c.restarts for c in children if c.name != "world"},
+        "restarts": {c.name: c.restarts for c in children if c.name not in ("world", "router")},
+        "router_restarts": next((c.restarts for c in children if c.name == "router"), 0),
         "hangs": {r: v.hangs for r, v in views.items()},
         "world_restarts": next((c.restarts for c in children if c.name == "world"), 0),
         "exit_codes": {c.name: c.exit_codes + ([c.poll()] if c.poll() is not None else [])

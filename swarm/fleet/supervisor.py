@@ -1,7 +1,15 @@
 """`swarm up`: the embedded router, the world and one process per robot, supervised.
 
-The supervisor's own Zenoh session *is* the router (mode "router" of the eclipse-zenoh package),
-so one machine needs nothing but pip. It records every world event to `events.jsonl`, restarts
+The router is the eclipse-zenoh package's own (mode "router"), so one machine needs nothing but
+pip. It runs as a supervised child process (`swarm router`), and the supervisor is a client of it
+like the world and the robots: so a router that dies (SIGKILL) is restarted on the same endpoint,
+and every session, the supervisor's included, reconnects by itself (zenoh clients retry their
+connect endpoints and declare their subscribers and liveliness tokens again, about a second
+after the router is back; NOTES.md). What was published while it was down is lost: the world sees
+its robots leave and come back (robot_lost / robot_joined), late commands in lockstep, and the
+supervisor records the router's restart as an event. (Until issue 8 the supervisor's own session
+was the router, one process fewer, but a dead router then took the supervisor with it.)
+It records every world event to `events.jsonl`, restarts
 robots that die (per `restart` / `restart_limit`), shows a live table, stops everything at the
 end, on Ctrl-C or when the wall-clock limit is hit, and writes `summary.json`.
 
@@ -24,6 +32,7 @@ from swarm import config as cfgmod
 from swarm.bus.node import Node
 from swarm.bus.session import SessionSpec, client_endpoint, free_tcp_endpoint
 from swarm.config import Scenario
+from swarm.errors import BusError
 from swarm.fleet.spawn import Child, swarm_argv
 from swarm.fleet.summary import build_summary
 from swarm.protocol import RobotStatus, Truth, WorldEvent
@@ -83,6 +92,61 @@ def imitation_cell(extra: dict[str, float]) -> str:
         return ""
     return "/".join(str(int(extra.get(k, 0))) for k in
                     ("imitation_attempts", "imitation_traces", "imitation_interactions"))
+
+
+ROUTER_RESTARTS = 5
+"""Most restarts of the router process in one run."""
+ROUTER_START_TIMEOUT = 20.0
+"""Wall seconds the router process has to start listening."""
+
+
+def _host_port(listen: str) -> tuple[str, int] | None:
+    proto, _, addr = listen.partition("/")
+    host, _, port = addr.rpartition(":")
+    if proto != "tcp" or not port.isdigit():
+        return None
+    return host.strip("[]") or "0.0.0.0", int(port)
+
+
+def check_listen_free(listen: str) -> None:
+    """BusError in one line when a tcp endpoint's port is taken (another router running?)."""
+    import socket
+
+    hp = _host_port(listen)
+    if hp is None:
+        return
+    with socket.socket(socket.AF_INET6 if ":" in hp[0] else socket.AF_INET) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # TIME_WAIT from the last run is free
+        try:
+            s.bind(hp)
+        except OSError:
+            raise BusError(f"cannot listen on {listen}: address already in use "
+                           "(another router running? pick another --listen port)") from None
+
+
+def wait_listening(listen: str, router: Child, timeout: float) -> None:
+    """Block until the router child accepts connections on `listen`; BusError if it exits or
+    does not within `timeout` (its log's last line says why)."""
+    import socket
+
+    hp = _host_port(listen)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        code = router.poll()
+        if code is not None:
+            last = router.log_path.read_text().strip().splitlines()[-1:] if router.log_path.exists() else []
+            raise BusError(f"the router on {listen} exited with code {code}: "
+                           f"{last[0] if last else 'no output'}")
+        if hp is None:
+            time.sleep(1.0)  # not tcp: no port to probe; give it a moment
+            return
+        host = "127.0.0.1" if hp[0] in ("0.0.0.0", "") else ("::1" if hp[0] == "::" else hp[0])
+        try:
+            with socket.create_connection((host, hp[1]), timeout=0.5):
+                return
+        except OSError:
+            time.sleep(0.05)
+    raise BusError(f"the router did not listen on {listen} within {timeout:g} s (see {router.log_path})")
 
 
 def pick_listen(listen: str | None) -> str:
@@ -202,6 +266,26 @@ class Supervisor:
             self._events_file.flush()
             self.views[rid].restarts = child.restarts
 
+    def _restart_router(self, router: Child, children: list[Child]) -> None:
+        """The router died: start it again on the same endpoint; the sessions reconnect."""
+        code = router.poll()
+        router.exit_codes.append(code)
+        if router.restarts >= ROUTER_RESTARTS:
+            self.failures.append(f"router exited with code {code} {router.restarts + 1} times "
+                                 f"(see {router.log_path})")
+            self._ended.set()
+            return
+        router.restarts += 1
+        log.warning("router exited with code %s; restarting it on %s (%d)", code, self.listen,
+                    router.restarts)
+        router.start()
+        ev = WorldEvent("restart", self.tick, self.sim_t, robot="", wall=time.time(),
+                        detail={"exit_code": float(code), "restarts": float(router.restarts), "router": 1.0})
+        with self._lock:
+            self._events_file.write(json.dumps(event_record(ev)) + "\n")
+            self._events_file.flush()
+        self._write_processes(children)
+
     def _restart_world(self, world: Child, world_args: list[str], code: int, children: list[Child]) -> None:
         """The world died before the end: start it again from its last snapshot, with the clock
         after every tick anyone can have seen (the last truth or event tick + truth_every)."""
@@ -239,9 +323,23 @@ class Supervisor:
         bus = self.sc.bus
         # The router first: if it cannot open (port in use), nothing of a run is left behind
         # and the same --run-dir can be used again.
-        node = Node(SessionSpec(mode="router", listen=(self.listen,),
-                                multicast_scouting=bus.multicast_scouting,
-                                config_file=bus.zenoh_config), bus.fleet)
+        check_listen_free(self.listen)
+        router_args = ["router", "--listen", self.listen]
+        if bus.multicast_scouting:
+            router_args.append("--multicast")
+        if bus.zenoh_config:
+            router_args += ["--zenoh-config", bus.zenoh_config]
+        router = Child("router", swarm_argv(*router_args), rd / "logs" / "router.log")
+        router.start()
+        try:
+            wait_listening(self.listen, router, ROUTER_START_TIMEOUT)
+            node = Node(SessionSpec(mode="client", connect=(client_endpoint(self.listen),),
+                                    multicast_scouting=bus.multicast_scouting, connect_timeout=10.0,
+                                    config_file=bus.zenoh_config), bus.fleet)
+        except BaseException:
+            router.stop(timeout=3.0)
+            raise
+        self.router = router
         resolved = cfgmod.merge(cfgmod.to_dict(self.sc), {"scenario": {"seed": self.seed}})
         cfg_path = rd / "config.toml"
         cfg_path.write_text(cfgmod.dumps_toml(resolved))
@@ -265,12 +363,13 @@ class Supervisor:
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,
                                          "--run-dir", str(rd)),
                            rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
-        children = [world, *robots.values()]
+        children = [router, world, *robots.values()]
         signalled: int | None = None
         restore = _signals_raise_interrupt()
         try:
             for c in children:
-                c.start()
+                if c is not router:  # already running
+                    c.start()
             self._write_processes(children)
             while not self._ended.is_set():
                 started = self.started_wall
@@ -285,6 +384,8 @@ class Supervisor:
                     self.failures.append(f"world exited with code {code} before the end "
                                          f"(see {world.log_path})")
                     break
+                if router.poll() is not None and not self._ended.is_set():
+                    self._restart_router(router, children)
                 for rid, c in robots.items():
                     self._check_robot(rid, c, children)
                 if self.on_update:
@@ -305,6 +406,7 @@ class Supervisor:
             # teardown would kill it with the default action, so give it time first
             world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
             node.close()
+            router.stop(timeout=3.0)
             self._events_file.close()
             self._status_file.close()
             self._truth_file.close()

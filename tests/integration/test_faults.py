@@ -177,3 +177,29 @@ def test_a_killed_world_is_restarted_from_its_snapshot_and_the_run_completes(tmp
     ticks = [e["tick"] for e in evs if e["kind"] not in ("restart",)]
     assert ticks == sorted(ticks), "time runs on for the robots after the restart"
     assert after.restarts == 0 and after.extra["experience"] >= before.extra["experience"]
+
+
+def test_a_killed_router_is_restarted_and_every_session_reconnects(tmp_path, endpoint):
+    """SIGKILL of the router: the supervisor restarts it on the same endpoint; the world, the robot
+    and the supervisor reconnect by themselves and the run completes, delivering after it."""
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(CONFIGS / "ctf1.toml"), "--sim-seconds", "150", "--run-dir", str(rd),
+                    "--listen", endpoint, "--quiet")
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            _, before = statuses.wait(lambda k, st: st.t > 20, timeout=120)
+            os.kill(pids(rd)["router"], signal.SIGKILL)
+            # this client reconnects too: statuses arrive again, from later in the run
+            _, after = statuses.wait(lambda k, st: st.t > before.t + 30, timeout=120)
+        out, err = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["sim_seconds"] == pytest.approx(150.0)
+    assert s["router_restarts"] == 1 and s["world_restarts"] == 0 and s["restarts"]["r1"] == 0
+    evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
+    restart = next(e for e in evs if e["kind"] == "restart" and e["detail"].get("router"))
+    assert any(e["kind"] == "delivered" and e["tick"] > restart["tick"] for e in evs)
+    assert after.restarts == 0
