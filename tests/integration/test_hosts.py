@@ -67,7 +67,8 @@ def test_robots_in_other_namespaces_deliver_through_a_router_reached_by_address(
     text = (CONFIGS / "ctf1.toml").read_text()
     block = 'controller = "scripted"\ntarget_base = "yellow"\n'
     assert block in text
-    cfg.write_text(text.replace(block, block + '\n[[robots]]\nid = "r2"\nposition = [1.2, -2.0]\n' + block, 1))
+    second = '\n[[robots]]\nid = "r2"\nposition = [1.2, -2.0]\n' + block
+    cfg.write_text(text.replace(block, block + second, 1))
     hub, _ = hosts["hub"]
     logs = {n: open(tmp_path / f"{n}.log", "w") for n in ("router", "world", "r1", "r2")}
     procs = []
