@@ -709,6 +709,54 @@ def bench_fleet(
                   f"fleet: {sc.scenario.name}, lockstep")
 
 
+@bench_app.command("soak")
+@user_errors
+def bench_soak(
+    config: ConfigArg,
+    wall_seconds: Annotated[float, typer.Option(help="How long to run (wall seconds).")] = 3600.0,
+    robots: Annotated[int | None, typer.Option(
+        help="Run this many copies of the config's first robot instead of its robots.")] = None,
+    sample_every: Annotated[float, typer.Option(help="Seconds between memory samples.")] = 5.0,
+    run_dir: Annotated[Path | None, typer.Option(help="Where to write the run (default: a temporary one).")]
+    = None,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+) -> None:
+    """A realtime run for a long time: control-loop latency percentiles (perception published to
+    command received) and each process's memory over time (issue 8: p99 < 10 ms, growth < 10 %)."""
+    import json
+    import tempfile
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.fleet.soak import soak
+
+    if not wall_seconds > 0 or not sample_every > 0:
+        raise SwarmError("--wall-seconds and --sample-every must be positive")
+    if robots is not None and robots < 1:
+        raise SwarmError(f"--robots: {robots} is out of range; use a positive integer")
+    sc = cfgmod.load(config)
+    with tempfile.TemporaryDirectory(prefix="swarm-soak-") as tmp:
+        res = soak(sc, run_dir or Path(tmp), wall_seconds, robots, sample_every)
+    console = Console(soft_wrap=True)
+    lat = res["latency_ms"]
+    console.print(f"soak: {res['scenario']}, {res['robots']} robots, realtime, {wall_seconds:g} wall s "
+                  f"({res['sim_seconds']:.0f} simulated s), late commands {res['late']}")
+    if lat.get("latency_n"):
+        console.print(f"control-loop latency over {lat['latency_n']:.0f} commands: p50 "
+                      f"{lat['latency_p50_ms']:.2f} ms, p90 {lat['latency_p90_ms']:.2f} ms, p99 "
+                      f"{lat['latency_p99_ms']:.2f} ms, max {lat['latency_max_ms']:.2f} ms")
+    table = Table("process", "samples", "after warm-up MiB", "last MiB", "growth %")
+    for name, m in res["memory"].items():
+        table.add_row(name, str(len(m["samples"])), f"{m['baseline_mb']:.1f}", f"{m['last_mb']:.1f}",
+                      f"{m['growth_pct']:+.1f}")
+    console.print(table)
+    if json_file:
+        json_file.write_text(json.dumps(res, indent=1))
+        console.print(f"wrote {json_file}")
+    raise typer.Exit(0 if res["ok"] else 1)
+
+
 @bench_app.command("experiment")
 @user_errors
 def bench_experiment(

@@ -16,7 +16,10 @@ import logging
 import os
 import threading
 import time
+from array import array
 from pathlib import Path
+
+import numpy as np
 
 from swarm.bus.node import Node
 from swarm.config import Scenario
@@ -26,8 +29,26 @@ from swarm.seeding import world_rng
 
 log = logging.getLogger(__name__)
 
+LATENCY_TICKS = 50
+"""Commands for perceptions older than this many ticks count in no latency."""
 SNAPSHOT = "world_state.json"
+LATENCY_FILE = "latency.json"
+"""Control-loop latency percentiles of the run (`latency_counters`), in the run directory."""
 """The world's last state snapshot in the run directory (`world.snapshot_every`)."""
+
+
+def latency_counters(latency: array) -> dict[str, float]:
+    """Percentiles of the control-loop latency (perception published -> command received), ms.
+
+    The command is applied at the next tick after it arrived (lockstep: at once when the last
+    robot's is in; realtime: at the next period boundary), so this is the robots' and the bus'
+    share of the loop; the wait for the period boundary is the clock's, not measured here."""
+    if not latency:
+        return {"latency_n": 0.0}
+    ms = np.frombuffer(latency, dtype=float) * 1000.0
+    p50, p90, p99 = np.percentile(ms, [50, 90, 99])
+    return {"latency_n": float(len(ms)), "latency_p50_ms": float(p50), "latency_p90_ms": float(p90),
+            "latency_p99_ms": float(p99), "latency_max_ms": float(ms.max())}
 
 
 class WorldProcess:
@@ -68,6 +89,10 @@ class WorldProcess:
                            for r in self.sim.robot_ids}
         self._events_pub = node.publisher(self.keys.events(), lossless=True)
         self._truth_pub = node.publisher(self.keys.truth(), lossless=False)
+        self._sent_at: dict[int, float] = {}
+        """Monotonic time each recent tick's perceptions went out (for the control-loop latency)."""
+        self.latency = array("d")
+        """Seconds from a perception's publication to its robot's command arriving, per command."""
         self.resumed_from: int | None = None
         """Tick of the snapshot this process started from (None: a fresh start)."""
         if resume_tick is not None:
@@ -136,6 +161,9 @@ class WorldProcess:
                                 "running with --id %s?", rid, cmd.tick, rid)
                 return
             self._latest[rid] = cmd
+            sent = self._sent_at.get(cmd.tick)
+            if sent is not None:
+                self.latency.append(time.monotonic() - sent)
             self._cond.notify_all()
 
     def _on_alive(self, role: str, rid: str, present: bool) -> None:
@@ -264,7 +292,11 @@ class WorldProcess:
             tick = self.sim.tick
             with self._cond:
                 self._tick = tick
-            for rid, perc in self.sim.perceptions().items():
+            perceptions = self.sim.perceptions()
+            with self._cond:
+                self._sent_at[tick] = time.monotonic()
+                self._sent_at.pop(tick - LATENCY_TICKS, None)
+            for rid, perc in perceptions.items():
                 if rid not in self._frozen:
                     self._perc_pubs[rid].put(perc)
             if self.lockstep:
@@ -298,6 +330,9 @@ class WorldProcess:
                 self.sim.render_png(self.run_dir / "arena.png")
             except Exception:
                 log.exception("rendering the arena failed")
+            # wall-clock figures stay out of events.jsonl (a replay compares it): their own file
+            path = Path(self.run_dir) / LATENCY_FILE
+            path.write_text(json.dumps(latency_counters(self.latency)))
         self._emit(WorldEvent("end", self.sim.tick, self.sim.t, detail=counters))
         return counters
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -50,6 +52,7 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         "restarts": {c.name: c.restarts for c in children if c.name not in ("world", "router")},
         "router_restarts": next((c.restarts for c in children if c.name == "router"), 0),
         "hangs": {r: v.hangs for r, v in views.items()},
+        "latency_ms": _latency(rd),
         "world_restarts": next((c.restarts for c in children if c.name == "world"), 0),
         "exit_codes": {c.name: c.exit_codes + ([c.poll()] if c.poll() is not None else [])
                        for c in children},
@@ -64,3 +67,11 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
             "logs": str(rd / "logs"),
         },
     }
+
+
+def _latency(run_dir) -> dict[str, float]:
+    """The world's control-loop latency figures (world/process.py, latency.json), if written."""
+    try:
+        return json.loads((Path(run_dir) / "latency.json").read_text())
+    except (OSError, ValueError):
+        return {}

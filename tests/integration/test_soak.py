@@ -1,0 +1,28 @@
+"""`swarm bench soak`, short, as a smoke test with loose bounds (the endurance figures come from the
+hour-long run the README reports, never from a timed test)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from tests.integration.conftest import CONFIGS, swarm
+
+pytestmark = pytest.mark.integration
+
+
+def test_a_short_soak_records_latency_and_memory_of_every_process(tmp_path):
+    out = tmp_path / "soak.json"
+    r = swarm("bench", "soak", str(CONFIGS / "ctf1.toml"), "--wall-seconds", "15", "--sample-every", "1",
+              "--run-dir", str(tmp_path / "run"), "--json", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = json.loads(out.read_text())
+    lat = res["latency_ms"]
+    assert lat["latency_n"] >= 100  # about one command per 0.1 s of the realtime run
+    assert 0 < lat["latency_p50_ms"] <= lat["latency_p99_ms"] <= lat["latency_max_ms"] < 2000
+    assert set(res["memory"]) == {"router", "world", "r1"}
+    for m in res["memory"].values():
+        assert len(m["samples"]) >= 5 and m["baseline_mb"] > 10
+        assert abs(m["growth_pct"]) < 200
+    assert "control-loop latency" in r.stdout
