@@ -119,6 +119,9 @@ def up(
     listen: Annotated[str | None, typer.Option(
         help="Router endpoint (default tcp/127.0.0.1:7447, or a free port if taken).")] = None,
     quiet: Annotated[bool, typer.Option(help="No live table; only the final summary.")] = False,
+    secure: Annotated[bool, typer.Option(
+        help="Secure mode: per-process credentials in RUN_DIR/secrets, authentication, default-deny "
+             "ACL (as [bus.security] enabled = true).")] = False,
 ) -> None:
     """Start the embedded router, the world and one process per robot, and supervise them."""
     from rich.console import Console
@@ -151,7 +154,7 @@ def up(
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
-                     listen=listen, episodes=episodes)
+                     listen=listen, episodes=episodes, secure=secure)
     if quiet or not console.is_terminal:
         code = sup.run()
     else:
@@ -667,10 +670,12 @@ def _bench_output(rows: list[dict], json_file: Path | None, title: str) -> None:
     from rich.table import Table
 
     t = Table(title=title)
-    for col in ("robots", "ticks_per_s", "rtf"):
+    secure = any("secure" in r for r in rows)
+    for col in ("robots", "ticks_per_s", "rtf", *(["mode"] if secure else [])):
         t.add_column(col, justify="right")
     for r in rows:
-        t.add_row(str(r["robots"]), f"{r['ticks_per_s']:.1f}", f"{r['rtf']:.2f}x")
+        t.add_row(str(r["robots"]), f"{r['ticks_per_s']:.1f}", f"{r['rtf']:.2f}x",
+                  *([("secure" if r.get("secure") else "open")] if secure else []))
     Console().print(t)
     if json_file:
         json_file.write_text(json.dumps(rows, indent=2))
@@ -698,6 +703,7 @@ def bench_fleet(
     config: ConfigArg,
     robots: Annotated[str, typer.Option(help="Robot counts, comma separated.")] = "1,5,10,20",
     sim_seconds: Annotated[float, typer.Option(help="Simulated seconds per count.")] = 20.0,
+    secure: Annotated[bool, typer.Option(help="Also run each count in secure mode (its cost).")] = False,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
 ) -> None:
     """Lockstep fleets of scripted robots as real processes: ticks per second and real-time factor."""
@@ -705,8 +711,10 @@ def bench_fleet(
     from swarm.fleet.bench import bench_fleet as run
 
     sc = cfgmod.load(config)
-    _bench_output(run(sc, counts, sim_seconds=sim_seconds), json_file,
-                  f"fleet: {sc.scenario.name}, lockstep")
+    rows = run(sc, counts, sim_seconds=sim_seconds)
+    if secure:
+        rows += run(sc, counts, sim_seconds=sim_seconds, secure=True)
+    _bench_output(rows, json_file, f"fleet: {sc.scenario.name}, lockstep")
 
 
 @bench_app.command("soak")

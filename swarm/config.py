@@ -227,6 +227,20 @@ class RobotConfig:
 
 
 @dataclass(frozen=True)
+class SecurityConfig:
+    """Secure mode (`[bus.security]`, or `swarm up --secure`; swarm/bus/security.py): per-process
+    credentials, user/password authentication of every session and a default-deny access-control
+    list at the router; TLS links when the certificate paths are given."""
+
+    enabled: bool = _p(False)
+    tls_certificate: str | None = _p(None)
+    """Router certificate (PEM); with `tls_private_key`, the router listens on tls/ instead of tcp/."""
+    tls_private_key: str | None = _p(None)
+    tls_root_ca: str | None = _p(None)
+    """CA certificate (PEM) the clients check the router's certificate against."""
+
+
+@dataclass(frozen=True)
 class BusConfig:
     """Zenoh session settings shared by every process of the fleet."""
 
@@ -240,6 +254,8 @@ class BusConfig:
     """Zenoh multicast scouting (off: no surprise peers)."""
     zenoh_config: str | None = _p(None)
     """Optional path to a standard Zenoh json5 config applied first."""
+    security: SecurityConfig = _p(factory=SecurityConfig)
+    """Authentication and access control (off by default)."""
 
 
 @dataclass(frozen=True)
@@ -373,6 +389,16 @@ def _check(sc: Scenario) -> None:
         raise ConfigError("robots: at least one [[robots]] entry is required")
     if sc.bus.zenoh_config is not None and not Path(sc.bus.zenoh_config).is_file():
         raise ConfigError(f"bus.zenoh_config: file not found: {sc.bus.zenoh_config}")
+    sec = sc.bus.security
+    for name in ("tls_certificate", "tls_private_key", "tls_root_ca"):
+        path = getattr(sec, name)
+        if path is not None and not Path(path).is_file():
+            raise ConfigError(f"bus.security.{name}: file not found: {path}")
+    if (sec.tls_certificate is None) != (sec.tls_private_key is None) or (
+            sec.tls_certificate is not None and sec.tls_root_ca is None):
+        raise ConfigError("bus.security: TLS needs tls_certificate, tls_private_key and tls_root_ca together")
+    if sec.enabled and sc.bus.zenoh_config is not None:
+        raise ConfigError("bus.security: secure mode writes its own zenoh configs; drop bus.zenoh_config")
     ids = [r.id for r in sc.robots]
     for rid in ids:
         if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", rid):

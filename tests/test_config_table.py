@@ -24,7 +24,7 @@ SECTIONS = {
     "world.bases[0]": config.BaseConfig, "world.objects[0]": config.ObjectConfig,
     "robots[0]": config.RobotConfig, "robots[0].morphology": config.MorphologyConfig,
     "robots[0].sensor": config.SensorConfig, "motivation": config.MotivationConfig,
-    "bus": config.BusConfig,
+    "bus": config.BusConfig, "bus.security": config.SecurityConfig,
 }
 for name in ("strategy", "skill", "imitator", "affordance"):
     SECTIONS[f"robots[0].{name}"] = typing.get_type_hints(config.RobotConfig)[name]

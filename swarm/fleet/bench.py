@@ -22,17 +22,19 @@ def scale_scenario(sc: Scenario, n: int) -> Scenario:
     return dataclasses.replace(sc, robots=robots, world=world)
 
 
-def bench_fleet(sc: Scenario, counts: list[int], sim_seconds: float = 20.0) -> list[dict]:
-    """One row per robot count: robots, ticks_per_s, rtf, wall_seconds, late."""
+def bench_fleet(sc: Scenario, counts: list[int], sim_seconds: float = 20.0, secure: bool = False
+                ) -> list[dict]:
+    """One row per robot count: robots, ticks_per_s, rtf, wall_seconds, late (secure mode:
+    authentication and access control at the router, swarm/bus/security.py)."""
     rows = []
     for n in counts:
         with tempfile.TemporaryDirectory(prefix="swarm-bench-") as tmp:
             sup = Supervisor(scale_scenario(sc, n), Path(tmp), seed=sc.scenario.seed,
-                             sim_seconds=sim_seconds)
+                             sim_seconds=sim_seconds, secure=secure)
             code = sup.run()
             s = sup.summary
         wall = s["wall_seconds"]
         rows.append({"robots": n, "ticks_per_s": s["ticks"] / wall if wall else 0.0,
                      "rtf": s["rtf"], "wall_seconds": wall, "late": s["late_commands"]["total"],
-                     "ok": code == 0})
+                     "secure": secure, "ok": code == 0})
     return rows

@@ -30,6 +30,7 @@ from pathlib import Path
 
 from swarm import config as cfgmod
 from swarm.bus.node import Node
+from swarm.bus.security import write_credentials
 from swarm.bus.session import SessionSpec, client_endpoint, free_tcp_endpoint
 from swarm.config import Scenario
 from swarm.errors import BusError
@@ -103,7 +104,7 @@ ROUTER_START_TIMEOUT = 20.0
 def _host_port(listen: str) -> tuple[str, int] | None:
     proto, _, addr = listen.partition("/")
     host, _, port = addr.rpartition(":")
-    if proto != "tcp" or not port.isdigit():
+    if proto not in ("tcp", "tls") or not port.isdigit():
         return None
     return host.strip("[]") or "0.0.0.0", int(port)
 
@@ -170,8 +171,11 @@ class Supervisor:
 
     def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
                  sim_seconds: float | None = None, wall_seconds: float | None = None,
-                 listen: str | None = None, on_update=None, episodes: int | None = None):
+                 listen: str | None = None, on_update=None, episodes: int | None = None,
+                 secure: bool = False):
         self.sc = scenario
+        self.secure = secure or scenario.bus.security.enabled
+        """Secure mode (swarm/bus/security.py): credentials per process, authentication, ACL."""
         self.run_dir = run_dir
         self.seed = seed
         self.sim_seconds = sim_seconds
@@ -179,6 +183,11 @@ class Supervisor:
         self.episodes = episodes
         self.listen = pick_listen(listen or (scenario.bus.listen[0] if scenario.bus.listen
                                              else None))
+        sec = scenario.bus.security
+        self.tls = ({"certificate": sec.tls_certificate, "private_key": sec.tls_private_key,
+                     "root_ca": sec.tls_root_ca} if self.secure and sec.tls_certificate else None)
+        if self.tls and self.listen.startswith("tcp/"):
+            self.listen = "tls/" + self.listen[4:]
         self.on_update = on_update
         self.views = {r: RobotView(r) for r in scenario.robot_ids}
         self.world_alive = False
@@ -324,10 +333,14 @@ class Supervisor:
         # The router first: if it cannot open (port in use), nothing of a run is left behind
         # and the same --run-dir can be used again.
         check_listen_free(self.listen)
+        creds = (write_credentials(rd, bus.fleet, list(self.sc.robot_ids), self.tls) if self.secure
+                 else None)
         router_args = ["router", "--listen", self.listen]
         if bus.multicast_scouting:
             router_args.append("--multicast")
-        if bus.zenoh_config:
+        if creds:
+            router_args += ["--zenoh-config", str(creds.router)]
+        elif bus.zenoh_config:
             router_args += ["--zenoh-config", bus.zenoh_config]
         router = Child("router", swarm_argv(*router_args), rd / "logs" / "router.log")
         router.start()
@@ -335,7 +348,8 @@ class Supervisor:
             wait_listening(self.listen, router, ROUTER_START_TIMEOUT)
             node = Node(SessionSpec(mode="client", connect=(client_endpoint(self.listen),),
                                     multicast_scouting=bus.multicast_scouting, connect_timeout=10.0,
-                                    config_file=bus.zenoh_config), bus.fleet)
+                                    config_file=str(creds.control["supervisor"]) if creds
+                                    else bus.zenoh_config), bus.fleet)
         except BaseException:
             router.stop(timeout=3.0)
             raise
@@ -355,13 +369,16 @@ class Supervisor:
         connect = client_endpoint(self.listen)
         common = ["--connect", connect, "--seed", str(self.seed)]
         world_args = ["world", str(cfg_path), *common, "--run-dir", str(rd)]
+        if creds:
+            world_args += ["--zenoh-config", str(creds.control["world"])]
         if self.sim_seconds is not None:
             world_args += ["--sim-seconds", str(self.sim_seconds)]
         if self.episodes is not None:
             world_args += ["--episodes", str(self.episodes)]
         world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
+        own = {r: ["--zenoh-config", str(creds.robots[r])] if creds else [] for r in self.sc.robot_ids}
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,
-                                         "--run-dir", str(rd)),
+                                         "--run-dir", str(rd), *own[r]),
                            rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
         children = [router, world, *robots.values()]
         signalled: int | None = None

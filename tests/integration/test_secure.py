@@ -1,0 +1,95 @@
+"""Secure mode with real processes (issue 8): per-process credentials, authentication at the router
+and a default-deny access-control list. A process holding robot r1's credentials cannot command
+r2, read the truth or another robot's perception; a wrong password does not connect."""
+
+from __future__ import annotations
+
+import json
+import stat
+import threading
+import time
+
+import pytest
+
+from swarm.bus.node import Node
+from swarm.bus.session import SessionSpec
+from swarm.errors import BusError
+from swarm.protocol import Command, Perception, RobotStatus, Truth
+from tests.integration.conftest import CONFIGS, swarm_bg
+
+pytestmark = pytest.mark.integration
+
+
+def _two_robots(tmp_path):
+    text = (CONFIGS / "ctf1.toml").read_text()
+    block = 'controller = "scripted"\ntarget_base = "yellow"\n'
+    cfg = tmp_path / "two.toml"
+    second = '\n[[robots]]\nid = "r2"\nposition = [1.2, -2.0]\n' + block
+    cfg.write_text(text.replace(block, block + second, 1))
+    return cfg
+
+
+def _as(endpoint: str, conf, fleet: str = "ctf1", timeout: float = 20.0) -> Node:
+    spec = SessionSpec(mode="client", connect=(endpoint,), connect_timeout=timeout, config_file=str(conf))
+    return Node(spec, fleet)
+
+
+def _wait_for(path, timeout=60.0):
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        assert time.monotonic() < deadline, f"{path} did not appear"
+        time.sleep(0.1)
+
+
+def test_only_the_right_robot_in(tmp_path, endpoint):
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(_two_robots(tmp_path)), "--secure", "--wall-seconds", "25", "--run-dir",
+                    str(rd), "--listen", endpoint, "--quiet")
+    secrets = rd / "secrets"
+    seen = {"truth": 0, "r2_perception": 0, "monitor_truth": 0, "monitor_status": 0}
+    lock = threading.Lock()
+
+    def count(name):
+        def on(_key, _msg):
+            with lock:
+                seen[name] += 1
+        return on
+
+    try:
+        _wait_for(secrets / "monitor.json5")
+        _wait_for(rd / "processes.json")
+        monitor = _as(endpoint, secrets / "monitor.json5")
+        monitor.subscribe(monitor.keys.truth(), Truth, count("monitor_truth"))
+        monitor.subscribe(monitor.keys.all_status(), RobotStatus, count("monitor_status"))
+        thief = _as(endpoint, secrets / "robot-r1.json5")  # r1's credentials, not r1's process
+        thief.subscribe(thief.keys.truth(), Truth, count("truth"))
+        thief.subscribe(thief.keys.perception("r2"), Perception, count("r2_perception"))
+        time.sleep(2.0)
+        forged = thief.publisher(thief.keys.cmd("r2"), lossless=True)
+        own = thief.publisher(thief.keys.cmd("r1"), lossless=True)
+        time.sleep(1.5)  # the publishers learn of the world's subscription (where it is allowed)
+        for _ in range(50):
+            forged.put(Command(tick=10**9, motor=(1.0, 1.0)))  # would count as a future-tick command
+        for _ in range(3):
+            own.put(Command(tick=10**9))
+        with pytest.raises(BusError, match="router unreachable"):
+            wrong = json.loads((secrets / "robot-r1.json5").read_text())
+            wrong["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
+            (tmp_path / "wrong.json5").write_text(json.dumps(wrong))
+            _as(endpoint, tmp_path / "wrong.json5", timeout=2.0)
+        out, err = proc.communicate(timeout=120)
+        thief.close()
+        monitor.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["deliveries"]["total"] >= 1 and s["late_commands"]["total"] == 0
+    # the 3 on its own key arrived (and were refused as from the future); none of the 50 for r2
+    assert s["dropped_messages"]["future_tick_cmds"] == 3
+    assert seen["truth"] == 0 and seen["r2_perception"] == 0
+    assert seen["monitor_truth"] > 0 and seen["monitor_status"] > 0  # the allowed reader does get them
+    assert stat.S_IMODE(secrets.stat().st_mode) == 0o700
+    for f in secrets.iterdir():
+        assert stat.S_IMODE(f.stat().st_mode) == 0o600, f
