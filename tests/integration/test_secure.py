@@ -93,3 +93,33 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
     assert stat.S_IMODE(secrets.stat().st_mode) == 0o700
     for f in secrets.iterdir():
         assert stat.S_IMODE(f.stat().st_mode) == 0o600, f
+
+
+def test_tls_links_when_certificates_are_given(tmp_path, endpoint):
+    import shutil
+    import subprocess
+
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is not installed (needed to make test certificates)")
+
+    def ssl(*args):
+        subprocess.run(["openssl", *args], check=True, capture_output=True, cwd=tmp_path, timeout=60)
+
+    ssl("req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", "ca.key", "-out", "ca.pem", "-days", "2",
+        "-subj", "/CN=swarm-test-ca")
+    ssl("req", "-newkey", "rsa:2048", "-nodes", "-keyout", "key.pem", "-out", "srv.csr",
+        "-subj", "/CN=localhost")
+    (tmp_path / "ext.cnf").write_text("subjectAltName=DNS:localhost,IP:127.0.0.1\n")
+    ssl("x509", "-req", "-in", "srv.csr", "-CA", "ca.pem", "-CAkey", "ca.key", "-CAcreateserial", "-out",
+        "cert.pem", "-days", "2", "-extfile", "ext.cnf")
+    cfg = tmp_path / "tls.toml"
+    cfg.write_text((CONFIGS / "ctf1.toml").read_text() + "\n[bus.security]\nenabled = true\n"
+                   f'tls_certificate = "{tmp_path / "cert.pem"}"\ntls_private_key = "{tmp_path / "key.pem"}"\n'
+                   f'tls_root_ca = "{tmp_path / "ca.pem"}"\n')
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "40", "--run-dir", str(rd), "--listen", endpoint, "--quiet")
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, out + err
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["deliveries"]["total"] >= 1
+    assert s["router"].startswith("tls/") and "listening on tls/" in (rd / "logs" / "router.log").read_text()
