@@ -114,7 +114,8 @@ def test_tls_links_when_certificates_are_given(tmp_path, endpoint):
         "cert.pem", "-days", "2", "-extfile", "ext.cnf")
     cfg = tmp_path / "tls.toml"
     cfg.write_text((CONFIGS / "ctf1.toml").read_text() + "\n[bus.security]\nenabled = true\n"
-                   f'tls_certificate = "{tmp_path / "cert.pem"}"\ntls_private_key = "{tmp_path / "key.pem"}"\n'
+                   f'tls_certificate = "{tmp_path / "cert.pem"}"\n'
+                   f'tls_private_key = "{tmp_path / "key.pem"}"\n'
                    f'tls_root_ca = "{tmp_path / "ca.pem"}"\n')
     rd = tmp_path / "run"
     proc = swarm_bg("up", str(cfg), "--sim-seconds", "40", "--run-dir", str(rd), "--listen", endpoint, "--quiet")
