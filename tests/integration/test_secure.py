@@ -118,7 +118,8 @@ def test_tls_links_when_certificates_are_given(tmp_path, endpoint):
                    f'tls_private_key = "{tmp_path / "key.pem"}"\n'
                    f'tls_root_ca = "{tmp_path / "ca.pem"}"\n')
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(cfg), "--sim-seconds", "40", "--run-dir", str(rd), "--listen", endpoint, "--quiet")
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "40", "--run-dir", str(rd), "--listen", endpoint,
+                    "--quiet")
     out, err = proc.communicate(timeout=180)
     assert proc.returncode == 0, out + err
     s = json.loads((rd / "summary.json").read_text())
