@@ -22,7 +22,7 @@ def _learning_config(tmp_path):
 
 def test_a_corrupt_checkpoint_falls_back_to_the_previous_good_one(tmp_path, endpoint):
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "40", "--run-dir", str(rd),
+    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "30", "--run-dir", str(rd),
                     "--listen", endpoint, "--quiet")
     ckpt = rd / "knowledge" / "r1.json"
     try:
@@ -49,7 +49,7 @@ def test_a_corrupt_checkpoint_falls_back_to_the_previous_good_one(tmp_path, endp
 
 def test_a_failed_checkpoint_write_keeps_the_old_one_and_is_reported(tmp_path, endpoint):
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "25", "--run-dir", str(rd),
+    proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "20", "--run-dir", str(rd),
                     "--listen", endpoint, "--quiet")
     ckpt = rd / "knowledge" / "r1.json"
     try:
