@@ -131,13 +131,16 @@ class Gripper:
                 self.state = "closed"
         return events
 
-    def _grasp(self, obj: ObjectBody) -> None:
+    def _grasp(self, obj: ObjectBody, lifted_by: float = 0.0) -> None:
+        """Seize `obj` where it is; `lifted_by`: how far the lift already raised it (a restore),
+        so that the pivot is where the jaws hold it with the lift down."""
         c = self.client
         wake(c, obj)
         rpos, rorn = p.getBasePositionAndOrientation(self.robot_body, physicsClientId=c)
         opos, oorn = p.getBasePositionAndOrientation(obj.body, physicsClientId=c)
         inv_pos, inv_orn = p.invertTransform(rpos, rorn)
         rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, opos, oorn)
+        rel_pos = (rel_pos[0], rel_pos[1], rel_pos[2] - lifted_by)
         child_orn = p.invertTransform([0, 0, 0], rel_orn)[1]  # chassis orientation in object frame
         self._cid = p.createConstraint(
             self.robot_body, -1, obj.body, -1, p.JOINT_FIXED, [0, 0, 0],
@@ -149,12 +152,17 @@ class Gripper:
         self._pivot = np.array(rel_pos)
         rot = np.array(p.getMatrixFromQuaternion(child_orn)).reshape(3, 3)
         self._down_axis = rot @ np.array([0.0, 0.0, -1.0])
-        p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=c)
+        if lifted_by:
+            p.changeConstraint(self._cid, jointChildPivot=(self._down_axis * lifted_by).tolist(),
+                               maxForce=self._max_force(), physicsClientId=c)
+        else:
+            p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=c)
         log.debug("robot body %d seized object %d", self.robot_body, obj.id)
 
     def seize(self, obj: ObjectBody) -> None:
-        """Hold `obj` from where it is now, whatever the command (restoring a world snapshot)."""
-        self._grasp(obj)
+        """Hold `obj` from where it is now, whatever the command (restoring a world snapshot:
+        set `height` first; the object is taken as raised by it)."""
+        self._grasp(obj, lifted_by=self.height)
 
     def release(self) -> ObjectBody | None:
         """Let go of the held object (if any); the gripper stays closed. Returns the object."""

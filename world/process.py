@@ -226,6 +226,11 @@ class WorldProcess:
         with self._cond:
             while self._alive != self._ids:
                 left = deadline - time.monotonic()
+                if self.resumed_from is not None and (left <= 0 or self._stop.is_set()):
+                    # a restart: a robot that is gone for good must not keep the run from going on
+                    for rid in sorted(self._ids - self._alive):
+                        self._changes.append((rid, False))
+                    return
                 if left <= 0 or self._stop.is_set():
                     missing = ", ".join(sorted(self._ids - self._alive))
                     raise StartupError(
@@ -306,12 +311,14 @@ class WorldProcess:
             for rid, cmd in latest.items():
                 if rid not in self._frozen:
                     self.sim.apply(rid, cmd)
+            delivered = False
             for ev in self.sim.step():
                 self._emit(ev)
+                delivered = delivered or ev.kind == "delivered"
             if self.sim.tick % self.sc.world.truth_every == 0:
                 self._truth_pub.put(self.sim.truth())
-            if self.sim.tick % self.sc.world.snapshot_every == 0:
-                self._write_snapshot()
+            if delivered or self.sim.tick % self.sc.world.snapshot_every == 0:
+                self._write_snapshot()  # after a delivery too: a resume must not deliver it again
             if not self.lockstep:
                 ahead = wall0 + self.sim.tick * period - time.monotonic()
                 if ahead > 0:
@@ -331,8 +338,10 @@ class WorldProcess:
             except Exception:
                 log.exception("rendering the arena failed")
             # wall-clock figures stay out of events.jsonl (a replay compares it): their own file
-            path = Path(self.run_dir) / LATENCY_FILE
-            path.write_text(json.dumps(latency_counters(self.latency)))
+            try:
+                (Path(self.run_dir) / LATENCY_FILE).write_text(json.dumps(latency_counters(self.latency)))
+            except OSError as e:
+                log.error("cannot write %s: %s", LATENCY_FILE, e)
         self._emit(WorldEvent("end", self.sim.tick, self.sim.t, detail=counters))
         return counters
 

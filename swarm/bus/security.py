@@ -11,7 +11,8 @@ applies an access-control list (`access_control`) whose default is deny:
   liveliness token alive/robot/R, and subscribe only to robot/R/perception;
 - the world publishes every perception, world/events and world/truth and its token, reads every
   command and watches liveliness;
-- the supervisor and monitors read status, events and truth and watch liveliness;
+- the supervisor and monitors read status, events and truth and watch liveliness, and publish
+  nothing (a monitor's credentials cannot forge an `end` event or a robot's token);
 - nobody else gets anything: no robot reads world/truth or another robot's perception, and a
   robot's put on another robot's command key is dropped at the router.
 
@@ -60,19 +61,32 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
     """Zenoh's `access_control` section for this fleet (module docstring)."""
     k = Keys(fleet)
     pub, sub = ["put", "delete"], ["declare_subscriber"]
-    live = ["liveliness_token", "declare_liveliness_subscriber", "liveliness_query", "reply"]
+    watch_in, watch_out = ["declare_liveliness_subscriber", "liveliness_query"], ["liveliness_token", "reply"]
     world_out = [k.all_perceptions(), k.events(), k.truth()]
+    control_in = [k.events(), k.truth(), k.all_status()]
     rules = [
+        # what an identity publishes (ingress), and learning of its subscribers (egress: zenoh's
+        # write-side filtering sends nothing to a key nobody seems to listen on)
         _rule("world-pub", pub, world_out, ("ingress",)),
         _rule("world-pub-matching", sub, world_out, ("egress",)),
-        _rule("world-sub", sub + pub, [k.all_cmds()], ("ingress", "egress")),
-        _rule("watch-live", live, [k.all_alive()], ("ingress", "egress")),
-        _rule("control-sub", sub + pub, [k.events(), k.truth(), k.all_status()], ("ingress", "egress")),
+        _rule("world-token", ["liveliness_token"], [k.alive("world", "*")], ("ingress",)),
+        # what it reads: its subscription (ingress) and the data (egress) — never a put of its own
+        _rule("world-sub", sub, [k.all_cmds()], ("ingress",)),
+        _rule("world-sub-data", pub, [k.all_cmds()], ("egress",)),
+        _rule("control-sub", sub, control_in, ("ingress",)),
+        _rule("control-sub-data", pub, control_in, ("egress",)),
+        _rule("control-token", ["liveliness_token"], [k.alive("supervisor", "*"), k.alive("monitor", "*")],
+              ("ingress",)),
+        # watching liveliness: subscribe and query (ingress), tokens and replies (egress)
+        _rule("watch-in", watch_in, [k.all_alive()], ("ingress",)),
+        _rule("watch-out", watch_out, [k.all_alive()], ("egress",)),
     ]
     subjects = [{"id": "world", "usernames": ["world"]}, {"id": "control", "usernames": list(CONTROL)}]
-    world_rules = ["world-pub", "world-pub-matching", "world-sub", "watch-live"]
+    world_rules = ["world-pub", "world-pub-matching", "world-token", "world-sub", "world-sub-data",
+                   "watch-in", "watch-out"]
     policies = [{"rules": world_rules, "subjects": ["world"]},
-                {"rules": ["control-sub", "watch-live"], "subjects": ["control"]}]
+                {"rules": ["control-sub", "control-sub-data", "control-token", "watch-in", "watch-out"],
+                 "subjects": ["control"]}]
     for r in robot_ids:
         out = [k.cmd(r), k.status(r), k.knowledge(r)]
         rules.append(_rule(f"robot-{r}-pub", pub, out, ("ingress",)))
@@ -80,11 +94,11 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
         # is by inclusion, so the robot may learn of those declarations (not of their data)
         rules.append(_rule(f"robot-{r}-pub-matching", sub, [*out, k.all_cmds(), k.all_status()], ("egress",)))
         rules.append(_rule(f"robot-{r}-live", ["liveliness_token"], [k.alive("robot", r)], ("ingress",)))
-        rules.append(_rule(f"robot-{r}-sub", sub + pub, [k.perception(r)], ("ingress", "egress")))
+        rules.append(_rule(f"robot-{r}-sub", sub, [k.perception(r)], ("ingress",)))
+        rules.append(_rule(f"robot-{r}-sub-data", pub, [k.perception(r)], ("egress",)))
+        names = [f"robot-{r}-{x}" for x in ("pub", "pub-matching", "live", "sub", "sub-data")]
         subjects.append({"id": f"robot-{r}", "usernames": [user_of(r)]})
-        policies.append({"rules": [f"robot-{r}-pub", f"robot-{r}-pub-matching", f"robot-{r}-live",
-                                   f"robot-{r}-sub"],
-                         "subjects": [f"robot-{r}"]})
+        policies.append({"rules": names, "subjects": [f"robot-{r}"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
             "policies": policies}
 
@@ -95,10 +109,11 @@ def user_of(robot_id: str) -> str:
 
 
 def _write_private(path: Path, text: str) -> None:
-    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    """Owner-only from the first byte (fchmod before writing, when the file existed), no symlinks."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_NOFOLLOW, 0o600)
+    os.fchmod(fd, 0o600)
     with os.fdopen(fd, "w") as f:
         f.write(text)
-    os.chmod(path, 0o600)  # also when it existed with other modes
 
 
 def write_credentials(run_dir: Path, fleet: str, robot_ids: list[str], tls: dict[str, str] | None = None

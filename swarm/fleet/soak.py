@@ -37,16 +37,22 @@ def rss_mb(pid: int) -> float | None:
     return None
 
 
-def _sample(run_dir: Path, t0: float, samples: dict[str, list[tuple[float, float]]]) -> None:
+def _sample(run_dir: Path, t0: float, samples: dict[str, list[tuple[float, float]]],
+            pids: dict[str, int]) -> None:
     try:
         procs = json.loads((run_dir / "processes.json").read_text())
     except (OSError, ValueError):
         return
     now = time.monotonic() - t0
     for name, info in procs.items():
-        mb = rss_mb(int(info["pid"])) if info.get("pid") else None
-        if mb is not None:
-            samples.setdefault(name, []).append((round(now, 2), round(mb, 2)))
+        pid = info.get("pid")
+        mb = rss_mb(int(pid)) if pid else None
+        if mb is None:
+            continue
+        # a restarted process is another process: its own series ("r1 (pid 1234)")
+        first = pids.setdefault(name, pid)
+        key = name if pid == first else f"{name} (pid {pid})"
+        samples.setdefault(key, []).append((round(now, 2), round(mb, 2)))
 
 
 def warm_up(wall_seconds: float) -> float:
@@ -72,12 +78,13 @@ def soak(sc: Scenario, run_dir: Path, wall_seconds: float, robots: int | None = 
     sc = dataclasses.replace(sc, world=dataclasses.replace(sc.world, clock="realtime"))
     sup = Supervisor(sc, run_dir, seed=sc.scenario.seed, wall_seconds=wall_seconds)
     samples: dict[str, list[tuple[float, float]]] = {}
+    pids: dict[str, int] = {}
     done = threading.Event()
     t0 = time.monotonic()
 
     def sampler() -> None:
         while not done.wait(sample_every):
-            _sample(run_dir, t0, samples)
+            _sample(run_dir, t0, samples, pids)
 
     th = threading.Thread(target=sampler, name="soak-sampler", daemon=True)
     th.start()

@@ -33,7 +33,7 @@ from swarm.bus.node import Node
 from swarm.bus.security import write_credentials
 from swarm.bus.session import SessionSpec, client_endpoint, free_tcp_endpoint
 from swarm.config import Scenario
-from swarm.errors import BusError
+from swarm.errors import BusError, ConfigError
 from swarm.fleet.spawn import Child, swarm_argv
 from swarm.fleet.summary import build_summary
 from swarm.protocol import RobotStatus, Truth, WorldEvent
@@ -63,7 +63,10 @@ class RobotView:
     _tick: int = -1
     _wall: float = 0.0
     late_since: float | None = None
-    """Monotonic time of its first late command since its last status (None: not late)."""
+    """Monotonic time its current run of late ticks began (None: not late)."""
+    last_late_tick: int = -10
+    seen_tick: int = 0
+    """Newest tick of its status (what it has perceived), for a world's resume."""
     hangs: int = 0
 
 
@@ -175,6 +178,8 @@ class Supervisor:
                  secure: bool = False):
         self.sc = scenario
         self.secure = secure or scenario.bus.security.enabled
+        if self.secure and scenario.bus.zenoh_config:
+            raise ConfigError("bus.security: secure mode writes its own zenoh configs; drop bus.zenoh_config")
         """Secure mode (swarm/bus/security.py): credentials per process, authentication, ACL."""
         self.run_dir = run_dir
         self.seed = seed
@@ -218,8 +223,11 @@ class Supervisor:
                     v.deliveries += 1
             elif ev.kind == "late" and v:
                 v.late += 1
-                if v.late_since is None:
+                if v.late_since is None or ev.tick > v.last_late_tick + 1:  # a new run of late ticks
                     v.late_since = time.monotonic()
+                v.last_late_tick = ev.tick
+            elif ev.kind in ("robot_lost", "robot_joined") and v:
+                v.late_since = None  # the world stopped waiting on it (or starts afresh)
             elif ev.kind == "start":
                 self.started_wall = time.monotonic()
             elif ev.kind == "end":
@@ -238,6 +246,7 @@ class Supervisor:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
             v.late_since = None
+            v.seen_tick = max(v.seen_tick, st.tick)
             v.controller, v.state, v.led, v.dropped = st.controller, st.state, st.led, st.dropped
             v.imitation = imitation_cell(st.extra)
 
@@ -301,7 +310,12 @@ class Supervisor:
         world.exit_codes.append(code)
         world.restarts += 1
         with self._lock:
-            resume = self.tick + self.sc.world.truth_every
+            # after any tick a robot may have perceived: the newest event, truth or status tick
+            # (truth and status are lossy), plus one truth period
+            seen = max([self.tick, *(v.seen_tick for v in self.views.values())])
+            resume = seen + self.sc.world.truth_every
+            for v in self.views.values():
+                v.late_since = None
         log.warning("world exited with code %s; restarting it from its snapshot at tick %d (%d)",
                     code, resume, world.restarts)
         world.argv = swarm_argv(*world_args, "--resume-tick", str(resume))
@@ -444,9 +458,12 @@ class Supervisor:
         code = c.poll()
         v = self.views[rid]
         policy = self.sc.robot(rid)
-        if (code is None and not v.failed and v.late_since is not None
-                and time.monotonic() - v.late_since > policy.hang_limit):
-            self._record_hang(c, rid, time.monotonic() - v.late_since)
+        with self._lock:  # status and events arrive on other threads
+            since = v.late_since
+            # hung: late on every tick of the last hang_limit wall seconds, up to the newest one
+            late_now = since is not None and self.tick - v.last_late_tick <= 1
+        if code is None and not v.failed and late_now and time.monotonic() - since > policy.hang_limit:
+            self._record_hang(c, rid, time.monotonic() - since)
             code = c.kill()
         if code is None or v.failed:
             return

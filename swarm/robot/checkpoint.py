@@ -69,8 +69,12 @@ def save(path: Path, robot_id: str, tick: int, t: float, controller: dict[str, A
     """Write the checkpoint atomically, keeping the one it replaces as `<id>.json.prev`."""
     data = {"format": FORMAT, "version": VERSION, "robot": robot_id, "tick": tick, "t": t,
             "controller": controller, "motivation": motivation}
-    data["checksum"] = checksum(data)
     tmp = path.with_name(path.name + ".tmp")
+    try:
+        data["checksum"] = checksum(data)  # ValueError for a NaN, TypeError for a non-JSON value
+    except (ValueError, TypeError) as e:
+        raise CheckpointWriteError(f"cannot write checkpoint {path}: the knowledge is not plain JSON ({e})") \
+            from None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "w") as f:

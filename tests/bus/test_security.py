@@ -24,6 +24,13 @@ def test_the_acl_denies_by_default_and_gives_each_robot_only_its_own_keys():
         for name in (f"robot-{r}-pub", f"robot-{r}-live", f"robot-{r}-sub"):
             keys = rules[name]["key_exprs"]
             assert all(f"/robot/{r}/" in k or k.endswith(f"/robot/{r}") for k in keys), name
+    # readers never put: no ingress put/delete or token for the world's reads, the supervisor or a
+    # monitor (their credentials cannot forge an `end` event or a robot's token)
+    for rule in ("world-sub", "world-sub-data", "control-sub", "control-sub-data", "watch-in", "watch-out",
+                 "robot-r1-sub", "robot-r1-sub-data"):
+        r_ = rules[rule]
+        writes = {"put", "delete", "liveliness_token"} & set(r_["messages"])
+        assert not ("ingress" in r_["flows"] and writes), rule
     matching = rules["robot-r1-pub-matching"]
     assert matching["messages"] == ["declare_subscriber"] and matching["flows"] == ["egress"]
     policies = {p["subjects"][0]: p["rules"] for p in acl["policies"]}

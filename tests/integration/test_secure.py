@@ -43,7 +43,7 @@ def _wait_for(path, timeout=60.0):
 
 def test_only_the_right_robot_in(tmp_path, endpoint):
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(_two_robots(tmp_path)), "--secure", "--wall-seconds", "25", "--run-dir",
+    proc = swarm_bg("up", str(_two_robots(tmp_path)), "--secure", "--wall-seconds", "30", "--run-dir",
                     str(rd), "--listen", endpoint, "--quiet")
     secrets = rd / "secrets"
     seen = {"truth": 0, "r2_perception": 0, "monitor_truth": 0, "monitor_status": 0}
@@ -61,17 +61,34 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
         monitor = _as(endpoint, secrets / "monitor.json5")
         monitor.subscribe(monitor.keys.truth(), Truth, count("monitor_truth"))
         monitor.subscribe(monitor.keys.all_status(), RobotStatus, count("monitor_status"))
+        deadline = time.monotonic() + 60
+        while seen["monitor_status"] == 0:  # the world is stepping: robots report
+            assert time.monotonic() < deadline, "no robot status within 60 s"
+            time.sleep(0.1)
         thief = _as(endpoint, secrets / "robot-r1.json5")  # r1's credentials, not r1's process
         thief.subscribe(thief.keys.truth(), Truth, count("truth"))
         thief.subscribe(thief.keys.perception("r2"), Perception, count("r2_perception"))
-        time.sleep(2.0)
+        # a reader with the world's credentials sees what reaches the world's command subscription
+        spy = _as(endpoint, secrets / "world.json5")
+        arrived = {"r1": 0, "r2": 0}
+
+        def on_cmd(key, cmd):
+            if cmd.tick == 10**9:  # the marker: only the thief sends it
+                with lock:
+                    arrived[spy.keys.robot_of(key)] += 1
+
+        spy.subscribe(spy.keys.all_cmds(), Command, on_cmd)
         forged = thief.publisher(thief.keys.cmd("r2"), lossless=True)
         own = thief.publisher(thief.keys.cmd("r1"), lossless=True)
-        time.sleep(1.5)  # the publishers learn of the world's subscription (where it is allowed)
-        for _ in range(50):
-            forged.put(Command(tick=10**9, motor=(1.0, 1.0)))  # would count as a future-tick command
-        for _ in range(3):
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:  # until the control (its own key) is seen to arrive
+            forged.put(Command(tick=10**9, motor=(1.0, 1.0)))
             own.put(Command(tick=10**9))
+            time.sleep(0.1)
+            with lock:
+                if arrived["r1"] >= 3:
+                    break
+        time.sleep(1.0)
         with pytest.raises(BusError, match="router unreachable"):
             wrong = json.loads((secrets / "robot-r1.json5").read_text())
             wrong["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
@@ -79,6 +96,7 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
             _as(endpoint, tmp_path / "wrong.json5", timeout=2.0)
         out, err = proc.communicate(timeout=120)
         thief.close()
+        spy.close()
         monitor.close()
     finally:
         if proc.poll() is None:
@@ -86,8 +104,10 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
     assert proc.returncode == 0, out + err
     s = json.loads((rd / "summary.json").read_text())
     assert s["completed"] and s["deliveries"]["total"] >= 1 and s["late_commands"]["total"] == 0
-    # the 3 on its own key arrived (and were refused as from the future); none of the 50 for r2
-    assert s["dropped_messages"]["future_tick_cmds"] == 3
+    # what it sent on its own key arrived (and the world refused it as from the future); of what it
+    # sent on r2's key nothing reached the world
+    assert arrived["r1"] >= 3 and arrived["r2"] == 0
+    assert s["dropped_messages"]["future_tick_cmds"] >= 1
     assert seen["truth"] == 0 and seen["r2_perception"] == 0
     assert seen["monitor_truth"] > 0 and seen["monitor_status"] > 0  # the allowed reader does get them
     assert stat.S_IMODE(secrets.stat().st_mode) == 0o700

@@ -82,3 +82,11 @@ def test_other_robots_versions_and_formats_are_refused(tmp_path):
     ck.previous(path).write_text(json.dumps({"format": "other"}))
     with pytest.raises(ck.CheckpointError, match="version 99"):
         ck.load(path, "r1")
+
+
+def test_knowledge_that_is_not_plain_json_is_a_failed_write_not_a_crash(tmp_path):
+    path = ck.path_for(tmp_path, "r1")
+    _save(path, 1.0)
+    with pytest.raises(ck.CheckpointWriteError, match="not plain JSON"):
+        ck.save(path, "r1", 20, 2.0, {"distances": {"r2": float("nan")}}, {})
+    assert ck.load(path, "r1").data["t"] == 1.0

@@ -216,3 +216,19 @@ def test_a_snapshot_restores_poses_grasps_and_the_respawn_generator(make_sim, dr
     assert ea[-1].detail == pytest.approx(eb[-1].detail, abs=1e-3)
     with pytest.raises(ValueError, match="another scenario"):
         b.restore({**snap, "objects": []})
+
+
+@pytest.mark.parametrize("lift_ticks", [2, 10])  # mid-lift and fully raised
+def test_a_snapshot_keeps_a_lifted_object_held(make_sim, drive, lift_ticks):
+    import json
+
+    a = _pusher_scene(make_sim)
+    drive(a, 1, {"b": Command(0, grip=True)})
+    drive(a, lift_ticks, {"b": Command(0, grip=True, lift=True)})
+    b = _pusher_scene(make_sim)
+    b.restore(json.loads(json.dumps(a.snapshot())))
+    cmd = {"b": Command(0, grip=True, lift=True)}
+    ea, eb = drive(a, 10, cmd), drive(b, 10, cmd)
+    assert not [e for e in eb if e.kind == "dropped"] and not [e for e in ea if e.kind == "dropped"]
+    assert b.truth().objects[0].z == pytest.approx(a.truth().objects[0].z, abs=0.01)
+    assert b.truth().objects[0].z > 0.12  # it is up in the air, as in the original
