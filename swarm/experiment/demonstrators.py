@@ -18,6 +18,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.errors import SwarmError
 from swarm.experiment.recognition import knowledge_sections
+from swarm.experiment.runner import is_finished
 from swarm.experiment.stats import Estimate, mean_ci
 
 KEYS = ("imported", "alike_imports", "alike_imitatees")
@@ -67,7 +68,7 @@ def aggregate(out_dir: Path) -> dict:
         body = bodies(sc)
         runs = []
         for rd in sorted((Path(out_dir) / "runs" / cond).glob("seed-*")):
-            if (rd / "knowledge").is_dir() and (rd / "summary.json").exists():
+            if (rd / "knowledge").is_dir() and is_finished(rd):
                 runs.append({"seed": int(rd.name.split("-")[1]), **run_shares(rd, body)})
         result["conditions"][cond] = {
             "chance": chance(body), "runs": runs,
