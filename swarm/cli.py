@@ -251,9 +251,17 @@ def router(
                        config_file=str(zenoh_config) if zenoh_config else None)
     stop = threading.Event()
     _stop_on_signals(stop.set)
-    with Node(spec, "default"):
-        typer.echo(f"router listening on {', '.join(eps)} (Ctrl-C to stop)")
-        stop.wait()
+    node = Node(spec, "default")
+    typer.echo(f"router listening on {', '.join(eps)} (Ctrl-C to stop)")
+    stop.wait()
+    # Closing a router session can hang when its clients go at the same moment (seen when a test
+    # SIGKILLed `swarm up`: the router got its SIGTERM and never exited): close in the background
+    # and leave after a grace period either way.
+    closer = threading.Thread(target=node.close, daemon=True)
+    closer.start()
+    closer.join(3.0)
+    sys.stdout.flush()
+    os._exit(0)
 
 
 @app.command()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import time
 
 import pytest
 
@@ -203,3 +204,36 @@ def test_a_killed_router_is_restarted_and_every_session_reconnects(tmp_path, end
     restart = next(e for e in evs if e["kind"] == "restart" and e["detail"].get("router"))
     assert any(e["kind"] == "delivered" and e["tick"] > restart["tick"] for e in evs)
     assert after.restarts == 0
+
+
+def test_a_killed_supervisor_leaves_no_process_behind(tmp_path, endpoint):
+    """SIGKILL of `swarm up` itself: router, world and robots get SIGTERM from the kernel
+    (PR_SET_PDEATHSIG) and exit; none is left running (the router once hung in its close)."""
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(CONFIGS / "ctf1.toml"), "--wall-seconds", "60", "--run-dir", str(rd),
+                    "--listen", endpoint, "--quiet")
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: st.t > 2, timeout=90)
+            children = pids(rd)
+            proc.kill()
+            proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert set(children) == {"router", "world", "r1"}
+    deadline = time.monotonic() + 15
+    alive = dict(children)
+    while alive and time.monotonic() < deadline:
+        for name, pid in list(alive.items()):
+            try:
+                os.kill(pid, 0)
+                with open(f"/proc/{pid}/stat") as f:
+                    if f.read().split()[2] == "Z":  # a zombie has exited
+                        del alive[name]
+            except (ProcessLookupError, FileNotFoundError):
+                del alive[name]
+        time.sleep(0.2)
+    for pid in alive.values():
+        os.kill(pid, signal.SIGKILL)
+    assert not alive, f"left running: {alive}"
