@@ -358,8 +358,10 @@ def status(
         help="Fleet name (the config's bus.fleet); default: every fleet found.")] = None,
     wait: Annotated[float, typer.Option(help="Seconds to listen for robot status.")] = 1.5,
     connect_timeout: ConnectTimeoutOpt = 2.0,
+    zenoh_config: ZenohCfgOpt = None,
 ) -> None:
-    """List the live processes of a fleet (liveliness tokens) and each robot's last status."""
+    """List the live processes of a fleet (liveliness tokens) and each robot's last status
+    (secure mode: --fleet NAME --zenoh-config RUN_DIR/secrets/monitor.json5)."""
     from rich.console import Console
 
     from swarm.bus.keys import Keys
@@ -368,7 +370,8 @@ def status(
     from swarm.fleet.table import status_table
     from swarm.protocol import RobotStatus
 
-    spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout)
+    spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
+                       config_file=str(zenoh_config) if zenoh_config else None)
     console = Console()
     with Node(spec, fleet or "default") as node:
         fleets = [fleet] if fleet else node.fleets()
