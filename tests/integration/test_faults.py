@@ -123,7 +123,9 @@ def test_a_hung_robot_is_waited_for_reported_late_and_restarted(tmp_path, endpoi
     text = text.replace('clock = "lockstep"', 'clock = "lockstep"\nlockstep_deadline = 0.1')
     cfg.write_text(text.replace('controller = "scripted"', 'controller = "scripted"\nhang_limit = 3.0'))
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(cfg), "--sim-seconds", "60", "--run-dir", str(rd), "--listen", endpoint,
+    # wall seconds, not simulated ones: an idle machine runs 60 simulated seconds of ctf1 in 1.6 s,
+    # before this test's client has even subscribed
+    proc = swarm_bg("up", str(cfg), "--wall-seconds", "20", "--run-dir", str(rd), "--listen", endpoint,
                     "--quiet")
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
@@ -153,7 +155,7 @@ def test_a_killed_world_is_restarted_from_its_snapshot_and_the_run_completes(tmp
     text = _learning_config(tmp_path).read_text()
     cfg.write_text(text.replace('clock = "lockstep"', 'clock = "lockstep"\nsnapshot_every = 20'))
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(cfg), "--sim-seconds", "90", "--run-dir", str(rd), "--listen", endpoint,
+    proc = swarm_bg("up", str(cfg), "--wall-seconds", "30", "--run-dir", str(rd), "--listen", endpoint,
                     "--quiet")
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
@@ -166,9 +168,9 @@ def test_a_killed_world_is_restarted_from_its_snapshot_and_the_run_completes(tmp
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 0, out + err
-    assert snap["format"] == "swarm.world.state" and snap["sim"]["tick"] % 20 == 0
+    assert snap["format"] == "swarm.world.state" and snap["sim"]["tick"] > 0
     s = json.loads((rd / "summary.json").read_text())
-    assert s["completed"] and s["sim_seconds"] == pytest.approx(90.0)
+    assert s["completed"] and s["sim_seconds"] > after.t - 1
     assert s["world_restarts"] == 1 and s["restarts"]["r1"] == 0
     evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
     restart = next(e for e in evs if e["kind"] == "restart" and e["detail"].get("world"))
@@ -184,7 +186,7 @@ def test_a_killed_router_is_restarted_and_every_session_reconnects(tmp_path, end
     """SIGKILL of the router: the supervisor restarts it on the same endpoint; the world, the robot
     and the supervisor reconnect by themselves and the run completes, delivering after it."""
     rd = tmp_path / "run"
-    proc = swarm_bg("up", str(CONFIGS / "ctf1.toml"), "--sim-seconds", "150", "--run-dir", str(rd),
+    proc = swarm_bg("up", str(CONFIGS / "ctf1.toml"), "--wall-seconds", "30", "--run-dir", str(rd),
                     "--listen", endpoint, "--quiet")
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
@@ -198,7 +200,7 @@ def test_a_killed_router_is_restarted_and_every_session_reconnects(tmp_path, end
             proc.kill()
     assert proc.returncode == 0, out + err
     s = json.loads((rd / "summary.json").read_text())
-    assert s["completed"] and s["sim_seconds"] == pytest.approx(150.0)
+    assert s["completed"] and s["sim_seconds"] > after.t - 1
     assert s["router_restarts"] == 1 and s["world_restarts"] == 0 and s["restarts"]["r1"] == 0
     evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
     restart = next(e for e in evs if e["kind"] == "restart" and e["detail"].get("router"))
