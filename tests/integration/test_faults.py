@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import signal
 import time
 
@@ -224,18 +225,20 @@ def test_a_killed_supervisor_leaves_no_process_behind(tmp_path, endpoint):
         if proc.poll() is None:
             proc.kill()
     assert set(children) == {"router", "world", "r1"}
+    # wait on each process's exit as an event (pidfd: readable when it has exited)
+    alive = {}
     deadline = time.monotonic() + 15
-    alive = dict(children)
-    while alive and time.monotonic() < deadline:
-        for name, pid in list(alive.items()):
-            try:
-                os.kill(pid, 0)
-                with open(f"/proc/{pid}/stat") as f:
-                    if f.read().split()[2] == "Z":  # a zombie has exited
-                        del alive[name]
-            except (ProcessLookupError, FileNotFoundError):
-                del alive[name]
-        time.sleep(0.2)
+    for name, pid in children.items():
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            continue
+        try:
+            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                alive[name] = pid
+        finally:
+            os.close(fd)
     for pid in alive.values():
         os.kill(pid, signal.SIGKILL)
     assert not alive, f"left running: {alive}"

@@ -11,7 +11,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 import uuid
 
 import pytest
@@ -74,7 +73,7 @@ def test_robots_in_other_namespaces_deliver_through_a_router_reached_by_address(
     procs = []
     try:
         procs.append(_in(hub, "router", "--listen", "tcp/0.0.0.0:7447", log=logs["router"]))
-        time.sleep(1.5)
+        # no wait here: robots and world retry their connect for up to 20 s (--connect-timeout)
         for rid, h in (("r1", "h1"), ("r2", "h2")):
             ns, addr = hosts[h]
             procs.append(_in(ns, "robot", str(cfg), "--id", rid, "--connect", f"tcp/{addr}:7447",

@@ -15,7 +15,7 @@ from swarm.bus.node import Node
 from swarm.bus.session import SessionSpec
 from swarm.errors import BusError
 from swarm.protocol import Command, Perception, RobotStatus, Truth
-from tests.integration.conftest import CONFIGS, swarm_bg
+from tests.integration.conftest import CONFIGS, Waiter, swarm_bg
 
 pytestmark = pytest.mark.integration
 
@@ -61,10 +61,9 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
         monitor = _as(endpoint, secrets / "monitor.json5")
         monitor.subscribe(monitor.keys.truth(), Truth, count("monitor_truth"))
         monitor.subscribe(monitor.keys.all_status(), RobotStatus, count("monitor_status"))
-        deadline = time.monotonic() + 60
-        while seen["monitor_status"] == 0:  # the world is stepping: robots report
-            assert time.monotonic() < deadline, "no robot status within 60 s"
-            time.sleep(0.1)
+        stepping = Waiter()
+        monitor.subscribe(monitor.keys.all_status(), RobotStatus, stepping)
+        stepping.wait(lambda k, st: True, timeout=60)  # the world is stepping: robots report
         thief = _as(endpoint, secrets / "robot-r1.json5")  # r1's credentials, not r1's process
         thief.subscribe(thief.keys.truth(), Truth, count("truth"))
         thief.subscribe(thief.keys.perception("r2"), Perception, count("r2_perception"))
