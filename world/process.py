@@ -2,11 +2,13 @@
 
 Lockstep (DESIGN.md, "Time"): publish `Perception(k)` to every live robot, wait for each one's
 `Command(k)` until `lockstep_deadline` (a robot that misses it keeps its last command and a `late`
-event is recorded), advance one control period, go to k + 1. Realtime: step at wall-clock pace and
-apply the latest command of each robot. The world waits at start until every configured robot
-is alive; a robot whose liveliness token disappears is frozen until it comes back. Commands for
-ids not in the scenario are ignored and counted. Zenoh callbacks only record what arrived;
-PyBullet is touched from the main thread alone.
+event is recorded), advance one control period, go to k + 1. Realtime: publish `Perception(k)`,
+wait until the wall clock reaches the end of period k, apply the latest command of each robot
+(normally its answer to k), step, go to k + 1; the world is idle while the robots answer, so
+their commands are received as they come (measured: `swarm bench soak`). The world waits at
+start until every configured robot is alive; a robot whose liveliness token disappears is frozen
+until it comes back. Commands for ids not in the scenario are ignored and counted. Zenoh
+callbacks only record what arrived; PyBullet is touched from the main thread alone.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from swarm.bus import codec
 from swarm.bus.node import Node
 from swarm.config import Scenario
 from swarm.errors import StartupError
@@ -272,6 +275,18 @@ class WorldProcess:
                     break
                 self._cond.wait(left)
 
+    def _await_answers(self, tick: int, until: float) -> None:
+        """Realtime: wait until every robot in the run has answered `tick`, or until `until`."""
+        with self._cond:
+            while not self._stop.is_set():
+                if all(self._latest.get(r, _NONE).tick == tick
+                       for r in self._alive if r not in self._frozen):
+                    return
+                left = until - time.monotonic()
+                if left <= 0:
+                    return
+                self._cond.wait(left)
+
     def run(self) -> dict[str, float]:
         """Run until the stop rule; returns the counters also sent in the `end` event."""
         self.node.declare_alive("world", "world")
@@ -297,15 +312,32 @@ class WorldProcess:
             tick = self.sim.tick
             with self._cond:
                 self._tick = tick
-            perceptions = self.sim.perceptions()
+            # encoded first, then put one after the other: the latency clock starts as the
+            # first one goes out
+            payloads = {rid: codec.encode(perc) for rid, perc in self.sim.perceptions().items()
+                        if rid not in self._frozen}
             with self._cond:
                 self._sent_at[tick] = time.monotonic()
                 self._sent_at.pop(tick - LATENCY_TICKS, None)
-            for rid, perc in perceptions.items():
-                if rid not in self._frozen:
-                    self._perc_pubs[rid].put(perc)
+            for rid, payload in payloads.items():
+                self._perc_pubs[rid].put_raw(payload)
             if self.lockstep:
                 self._collect_lockstep(tick)
+            else:
+                # Realtime: the commands answering these perceptions arrive while the world waits
+                # for the period's end, and are applied then. Stepping the physics first and then
+                # waiting would hold the GIL while the commands come in (the zenoh callback that
+                # receives them waits for it: ~10 ms with 10 robots) and apply each one a period
+                # late. The truth goes out once the robots have answered (or at the period's
+                # end): its readers then do not compete with the robots for the CPU.
+                boundary = wall0 + (tick + 1) * period
+                truth_due = tick % self.sc.world.truth_every == 0
+                if truth_due:
+                    self._await_answers(tick, boundary)
+                    self._truth_pub.put(self.sim.truth())
+                ahead = boundary - time.monotonic()
+                if ahead > 0:
+                    self._stop.wait(ahead)
             with self._cond:
                 latest = dict(self._latest)
             for rid, cmd in latest.items():
@@ -315,14 +347,10 @@ class WorldProcess:
             for ev in self.sim.step():
                 self._emit(ev)
                 delivered = delivered or ev.kind == "delivered"
-            if self.sim.tick % self.sc.world.truth_every == 0:
+            if self.lockstep and self.sim.tick % self.sc.world.truth_every == 0:
                 self._truth_pub.put(self.sim.truth())
             if delivered or self.sim.tick % self.sc.world.snapshot_every == 0:
                 self._write_snapshot()  # after a delivery too: a resume must not deliver it again
-            if not self.lockstep:
-                ahead = wall0 + self.sim.tick * period - time.monotonic()
-                if ahead > 0:
-                    self._stop.wait(ahead)
         wall = time.monotonic() - wall0
         self.wall_seconds = wall
         # Only simulated quantities here: events.jsonl keeps wall-clock values in `wall` alone.

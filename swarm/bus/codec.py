@@ -43,11 +43,21 @@ MAX_MAP = 64
 """Most entries of a `detail` / `extra` map."""
 
 
+class _Bad(Exception):
+    """A field that does not decode: what is wrong, and the path to it, collected on the way out
+    (innermost first) so that nothing is formatted while a message decodes cleanly."""
+
+    def __init__(self, msg: str):
+        super().__init__(msg)
+        self.msg = msg
+        self.path: list[str] = []
+
+
 class _Kind:
     def enc(self, v: Any) -> Any:
         return v
 
-    def dec(self, v: Any, path: str) -> Any:  # pragma: no cover - abstract
+    def dec(self, v: Any) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
@@ -58,15 +68,19 @@ class _Float(_Kind):
     def enc(self, v: Any) -> Any:
         return float(v)
 
-    def dec(self, v: Any, path: str) -> float:
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise ProtocolError(f"{path}: expected a number, got {type(v).__name__}")
-        f = float(v)
+    def dec(self, v: Any) -> float:
+        t = type(v)
+        if t is float:
+            f = v
+        elif t is int:
+            f = float(v)
+        else:
+            raise _Bad(f"expected a number, got {t.__name__}")
+        if self.lo <= f <= self.hi and f - f == 0.0:  # f - f is nan for inf and nan
+            return f
         if not math.isfinite(f):
-            raise ProtocolError(f"{path}: non-finite number {f!r}")
-        if not self.lo <= f <= self.hi:
-            raise ProtocolError(f"{path}: {f!r} outside [{self.lo}, {self.hi}]")
-        return f
+            raise _Bad(f"non-finite number {f!r}")
+        raise _Bad(f"{f!r} outside [{self.lo}, {self.hi}]")
 
 
 class _Int(_Kind):
@@ -76,11 +90,11 @@ class _Int(_Kind):
     def enc(self, v: Any) -> Any:
         return int(v)
 
-    def dec(self, v: Any, path: str) -> int:
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ProtocolError(f"{path}: expected an integer, got {type(v).__name__}")
+    def dec(self, v: Any) -> int:
+        if type(v) is not int:
+            raise _Bad(f"expected an integer, got {type(v).__name__}")
         if not self.lo <= v <= self.hi:
-            raise ProtocolError(f"{path}: {v!r} outside [{self.lo}, {self.hi}]")
+            raise _Bad(f"{v!r} outside [{self.lo}, {self.hi}]")
         return v
 
 
@@ -88,24 +102,37 @@ class _Bool(_Kind):
     def enc(self, v: Any) -> Any:
         return bool(v)
 
-    def dec(self, v: Any, path: str) -> bool:
-        if not isinstance(v, bool):
-            raise ProtocolError(f"{path}: expected a boolean, got {type(v).__name__}")
+    def dec(self, v: Any) -> bool:
+        if type(v) is not bool:
+            raise _Bad(f"expected a boolean, got {type(v).__name__}")
         return v
 
 
 class _Str(_Kind):
     def __init__(self, choices: tuple[str, ...] | None = None):
-        self.choices = choices
+        self.choices = None if choices is None else frozenset(choices)
+        self._shown = choices
 
-    def dec(self, v: Any, path: str) -> str:
-        if not isinstance(v, str):
-            raise ProtocolError(f"{path}: expected a string, got {type(v).__name__}")
+    def dec(self, v: Any) -> str:
+        if type(v) is not str:
+            raise _Bad(f"expected a string, got {type(v).__name__}")
         if len(v) > MAX_STR:
-            raise ProtocolError(f"{path}: string longer than {MAX_STR}")
+            raise _Bad(f"string longer than {MAX_STR}")
         if self.choices is not None and v not in self.choices:
-            raise ProtocolError(f"{path}: {v!r} is not one of {self.choices}")
+            raise _Bad(f"{v!r} is not one of {self._shown}")
         return v
+
+
+def _items(kinds: Any, values: list, label: Any) -> list:
+    """Decode values[i] with kinds[i]; a failure gets label(i) on its path."""
+    out = []
+    try:
+        for k, x in zip(kinds, values):
+            out.append(k.dec(x))
+    except _Bad as e:
+        e.path.append(label(len(out)))
+        raise
+    return out
 
 
 class _Tuple(_Kind):
@@ -115,10 +142,10 @@ class _Tuple(_Kind):
     def enc(self, v: Any) -> Any:
         return [k.enc(x) for k, x in zip(self.items, v, strict=True)]
 
-    def dec(self, v: Any, path: str) -> tuple:
-        if not isinstance(v, list | tuple) or len(v) != len(self.items):
-            raise ProtocolError(f"{path}: expected a list of {len(self.items)} values")
-        return tuple(k.dec(x, f"{path}[{i}]") for i, (k, x) in enumerate(zip(self.items, v)))
+    def dec(self, v: Any) -> tuple:
+        if type(v) is not list or len(v) != len(self.items):
+            raise _Bad(f"expected a list of {len(self.items)} values")
+        return tuple(_items(self.items, v, "[{}]".format))
 
 
 class _Map(_Kind):
@@ -129,16 +156,20 @@ class _Map(_Kind):
     def enc(self, v: Any) -> Any:
         return {str(k): float(x) for k, x in v.items()}
 
-    def dec(self, v: Any, path: str) -> dict[str, float]:
-        if not isinstance(v, dict):
-            raise ProtocolError(f"{path}: expected a map")
+    def dec(self, v: Any) -> dict[str, float]:
+        if type(v) is not dict:
+            raise _Bad("expected a map")
         if len(v) > MAX_MAP:
-            raise ProtocolError(f"{path}: more than {MAX_MAP} entries")
+            raise _Bad(f"more than {MAX_MAP} entries")
         out = {}
         for k, x in v.items():
-            if not isinstance(k, str) or len(k) > MAX_STR:
-                raise ProtocolError(f"{path}: keys must be short strings")
-            out[k] = self._value.dec(x, f"{path}.{k}")
+            if type(k) is not str or len(k) > MAX_STR:
+                raise _Bad("keys must be short strings")
+            try:
+                out[k] = self._value.dec(x)
+            except _Bad as e:
+                e.path.append(f".{k}")
+                raise
         return out
 
 
@@ -149,14 +180,16 @@ class _Record(_Kind):
         self.cls, self.spec = cls, spec
         self.names = [f.name for f in fields(cls)]
         assert set(self.names) == set(spec), cls
+        self.kinds = [spec[n] for n in self.names]
+        self._label = lambda i: f".{self.names[i]}"
 
     def enc(self, v: Any) -> Any:
-        return [self.spec[n].enc(getattr(v, n)) for n in self.names]
+        return [k.enc(getattr(v, n)) for n, k in zip(self.names, self.kinds)]
 
-    def dec(self, v: Any, path: str) -> Any:
-        if not isinstance(v, list | tuple) or len(v) != len(self.names):
-            raise ProtocolError(f"{path}: expected a {self.cls.__name__} of {len(self.names)} fields")
-        return self.cls(*(self.spec[n].dec(x, f"{path}.{n}") for n, x in zip(self.names, v)))
+    def dec(self, v: Any) -> Any:
+        if type(v) is not list or len(v) != len(self.names):
+            raise _Bad(f"expected a {self.cls.__name__} of {len(self.names)} fields")
+        return self.cls(*_items(self.kinds, v, self._label))
 
 
 class _List(_Kind):
@@ -166,12 +199,20 @@ class _List(_Kind):
     def enc(self, v: Any) -> Any:
         return [self.item.enc(x) for x in v]
 
-    def dec(self, v: Any, path: str) -> tuple:
-        if not isinstance(v, list | tuple):
-            raise ProtocolError(f"{path}: expected a list")
+    def dec(self, v: Any) -> tuple:
+        if type(v) is not list:
+            raise _Bad("expected a list")
         if len(v) > self.max_len:
-            raise ProtocolError(f"{path}: {len(v)} items, more than {self.max_len}")
-        return tuple(self.item.dec(x, f"{path}[{i}]") for i, x in enumerate(v))
+            raise _Bad(f"{len(v)} items, more than {self.max_len}")
+        dec = self.item.dec
+        out = []
+        try:
+            for x in v:
+                out.append(dec(x))
+        except _Bad as e:
+            e.path.append(f"[{len(out)}]")
+            raise
+        return tuple(out)
 
 
 _F, _I, _B, _S = _Float(), _Int(), _Bool(), _Str()
@@ -250,7 +291,10 @@ def decode(data: bytes | bytearray | memoryview, expected: type) -> Any:
     for field_name, kind in spec.items():
         if field_name not in raw:
             raise ProtocolError(f"{name}: missing field {field_name!r}")
-        values[field_name] = kind.dec(raw[field_name], f"{name}.{field_name}")
+        try:
+            values[field_name] = kind.dec(raw[field_name])
+        except _Bad as e:
+            raise ProtocolError(f"{name}.{field_name}{''.join(reversed(e.path))}: {e.msg}") from None
     return expected(**values)
 
 

@@ -60,7 +60,8 @@ class Publisher:
         self._pub.put(codec.encode(msg))
 
     def put_raw(self, payload: bytes) -> None:
-        """Put bytes as they are (used by tests that send malformed payloads)."""
+        """Put bytes as they are: a message encoded beforehand (`codec.encode`), or the
+        malformed payloads of the tests."""
         self._pub.put(payload)
 
 

@@ -19,6 +19,7 @@ from swarm.errors import ConfigError
 from swarm.experiment import metrics, plots
 from swarm.experiment.runner import is_finished, run_path
 from swarm.experiment.stats import Comparison, Estimate, mean_ci, welch
+from swarm.fleet.summary import read_jsonl
 
 # per-run scalar metrics compared between conditions: key, name, which metric asks for it
 SCALARS = [
@@ -33,18 +34,6 @@ SCALARS = [
 CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
           "failures": "drops", "experience": "experience", "regions": "regions",
           "imitated": "imitation_interactions"}
-
-
-def _read_jsonl(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:  # a run killed mid-line: keep what is whole
-            continue
-    return out
 
 
 def task_start(sc: cfgmod.Scenario, robots: list[str]) -> dict[str, float]:
@@ -78,8 +67,8 @@ def collect(out: Path) -> dict:
             if is_finished(rd):
                 summ = json.loads((rd / "summary.json").read_text())
                 robots = list(summ["deliveries"]["per_robot"])
-                statuses = _read_jsonl(rd / "status.jsonl")
-                eps = metrics.episodes(_read_jsonl(rd / "events.jsonl"), values, robots,
+                statuses = read_jsonl(rd / "status.jsonl")
+                eps = metrics.episodes(read_jsonl(rd / "events.jsonl"), values, robots,
                                        statuses, task_start(sc, robots))
                 totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"])
                 for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots

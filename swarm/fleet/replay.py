@@ -23,6 +23,7 @@ from pathlib import Path
 
 from swarm import config as cfgmod
 from swarm.errors import SwarmError
+from swarm.fleet.summary import read_jsonl
 
 IGNORED = ("wall",)
 """Event fields that are not part of what happened (the wall clock)."""
@@ -101,12 +102,7 @@ def rerun(run_dir: Path, out: Path, listen: str | None = None) -> tuple[int, Dif
 def read_truth(path: Path) -> list[dict]:
     if not path.exists():
         raise SwarmError(f"{path}: no recorded truth (runs record it since this version)")
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:  # a run killed mid-line: keep what is whole
-            continue
+    out = read_jsonl(path)
     if not out:
         raise SwarmError(f"{path}: no truth records")
     return out

@@ -12,6 +12,20 @@ if TYPE_CHECKING:
     from swarm.fleet.supervisor import Supervisor
 
 
+def read_jsonl(path: Path) -> list[dict]:
+    """The records of a run's JSON-lines file (events, statuses, truth); [] if there is none.
+    A run killed mid-line leaves a partial last line: what is whole is kept."""
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
+
+
 def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> dict:
     """Everything a user or an experiment needs to know of a finished run."""
     end = sup.end.detail if sup.end else {}

@@ -8,6 +8,7 @@ about once per simulated `status_period`. Time is read from `Perception.t` only.
 from __future__ import annotations
 
 import logging
+import math
 import queue
 import threading
 from dataclasses import replace
@@ -25,6 +26,11 @@ from swarm.seeding import robot_rng
 log = logging.getLogger(__name__)
 
 
+def next_time(t: float, period: float, phase: float) -> float:
+    """The first time after t on the grid (k + phase) * period, k an integer."""
+    return (math.floor(t / period - phase) + 1 + phase) * period
+
+
 class RobotProcess:
     """One robot on the bus."""
 
@@ -34,6 +40,9 @@ class RobotProcess:
         self.id = robot_id
         self.node = node
         index = scenario.robot_ids.index(robot_id)
+        self._phase = index / len(scenario.robots)
+        """Where in each status and checkpoint period this robot's fall (a fraction): spread
+        over the fleet, not all on one tick, where they would delay every robot's command."""
         self.controller = make_controller(
             scenario, self.cfg, robot_rng(seed, len(scenario.robots), index))
         self.motivation = build_motivation(
@@ -113,10 +122,10 @@ class RobotProcess:
         self.deliveries += sum(1 for e in p.events if e.kind == "delivered" and e.robot == self.id)
         self._last_p = p
         if self._ckpt is not None and p.t >= self._next_ckpt:
-            self._next_ckpt = p.t + self.cfg.checkpoint_period
+            self._next_ckpt = next_time(p.t, self.cfg.checkpoint_period, self._phase)
             self.save_checkpoint()
         if p.t >= self._next_status:
-            self._next_status = p.t + self.cfg.status_period
+            self._next_status = next_time(p.t, self.cfg.status_period, self._phase)
             self._status.put(RobotStatus(
                 id=self.id, tick=p.tick, t=p.t, controller=self.controller.name,
                 state=self.controller.state(), deliveries=self.deliveries, led=cmd.led,

@@ -105,3 +105,18 @@ def test_unknown_event_kind_is_rejected():
 
 def test_every_type_has_a_version():
     assert set(codec.schema_versions()) == {"perception", "cmd", "status", "event", "truth"}
+
+
+def test_paths_are_named_at_every_depth():
+    """The path is put together on the way out of a failed decode (nothing is formatted for a
+    message that decodes): list index, record field and map key all appear."""
+    data = msgpack.unpackb(codec.encode(perception()))
+    data["events"] = [["delivered", 1, 0.1, "r1", 2, "red", 0.0, {"value": 1.0, "bad": "x"}]]
+    with pytest.raises(ProtocolError, match=r"^perception.events\[0\].detail.bad: expected a number"):
+        codec.decode(msgpack.packb(data), Perception)
+    data = msgpack.unpackb(codec.encode(perception()))
+    data["objects"][0][6] = math.inf  # x
+    with pytest.raises(ProtocolError, match=r"^perception.objects\[0\].x: non-finite"):
+        codec.decode(msgpack.packb(data), Perception)
+    with pytest.raises(ProtocolError, match=r"^cmd.motor\[1\]: 3.0 outside"):
+        codec.decode(raw_cmd(motor=[0.0, 3.0]), Command)
