@@ -765,6 +765,10 @@ def bench_soak(
         console.print(f"control-loop latency over {lat['latency_n']:.0f} commands: p50 "
                       f"{lat['latency_p50_ms']:.2f} ms, p90 {lat['latency_p90_ms']:.2f} ms, p99 "
                       f"{lat['latency_p99_ms']:.2f} ms, max {lat['latency_max_ms']:.2f} ms")
+    if lat.get("applied_commands"):
+        console.print(f"commands applied {lat['applied_commands']:.0f}, of which answered an older "
+                      f"perception (not in by the period's end) {lat['stale_commands']:.0f} "
+                      f"({100 * lat['stale_commands'] / lat['applied_commands']:.1f} %)")
     table = Table("process", "samples", "after warm-up MiB", "last MiB", "growth %")
     for name, m in res["memory"].items():
         table.add_row(name, str(len(m["samples"])), f"{m['baseline_mb']:.1f}", f"{m['last_mb']:.1f}",

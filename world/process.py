@@ -35,23 +35,27 @@ log = logging.getLogger(__name__)
 LATENCY_TICKS = 50
 """Commands for perceptions older than this many ticks count in no latency."""
 SNAPSHOT = "world_state.json"
+"""The world's last state snapshot in the run directory (`world.snapshot_every`)."""
 LATENCY_FILE = "latency.json"
 """Control-loop latency percentiles of the run (`latency_counters`), in the run directory."""
-"""The world's last state snapshot in the run directory (`world.snapshot_every`)."""
 
 
-def latency_counters(latency: array) -> dict[str, float]:
+def latency_counters(latency: array, applied: int = 0, stale: int = 0) -> dict[str, float]:
     """Percentiles of the control-loop latency (perception published -> command received), ms.
 
     The command is applied at the next tick after it arrived (lockstep: at once when the last
     robot's is in; realtime: at the next period boundary), so this is the robots' and the bus'
-    share of the loop; the wait for the period boundary is the clock's, not measured here."""
+    share of the loop; the wait for the period boundary is the clock's, not measured here.
+    Realtime also counts the commands applied (`applied`) and those among them that answered
+    an older perception than the current one (`stale`: the robot's answer was not in by the
+    period's end)."""
+    out = {"applied_commands": float(applied), "stale_commands": float(stale)}
     if not latency:
-        return {"latency_n": 0.0}
+        return {"latency_n": 0.0, **out}
     ms = np.frombuffer(latency, dtype=float) * 1000.0
     p50, p90, p99 = np.percentile(ms, [50, 90, 99])
     return {"latency_n": float(len(ms)), "latency_p50_ms": float(p50), "latency_p90_ms": float(p90),
-            "latency_p99_ms": float(p99), "latency_max_ms": float(ms.max())}
+            "latency_p99_ms": float(p99), "latency_max_ms": float(ms.max()), **out}
 
 
 class WorldProcess:
@@ -96,6 +100,9 @@ class WorldProcess:
         """Monotonic time each recent tick's perceptions went out (for the control-loop latency)."""
         self.latency = array("d")
         """Seconds from a perception's publication to its robot's command arriving, per command."""
+        self.applied = 0
+        self.stale = 0
+        """Realtime: commands applied, and those that answered an older perception."""
         self.resumed_from: int | None = None
         """Tick of the snapshot this process started from (None: a fresh start)."""
         if resume_tick is not None:
@@ -292,6 +299,7 @@ class WorldProcess:
         self.node.declare_alive("world", "world")
         self._wait_for_robots()
         wall0 = time.monotonic()
+        tick0 = self.sim.tick  # not 0 after a resume
         period = self.sc.world.control_period
         if self.resumed_from is None:
             self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
@@ -330,7 +338,7 @@ class WorldProcess:
                 # receives them waits for it: ~10 ms with 10 robots) and apply each one a period
                 # late. The truth goes out once the robots have answered (or at the period's
                 # end): its readers then do not compete with the robots for the CPU.
-                boundary = wall0 + (tick + 1) * period
+                boundary = wall0 + (tick - tick0 + 1) * period
                 truth_due = tick % self.sc.world.truth_every == 0
                 if truth_due:
                     self._await_answers(tick, boundary)
@@ -343,6 +351,9 @@ class WorldProcess:
             for rid, cmd in latest.items():
                 if rid not in self._frozen:
                     self.sim.apply(rid, cmd)
+                    if not self.lockstep:
+                        self.applied += 1
+                        self.stale += cmd.tick != tick
             delivered = False
             for ev in self.sim.step():
                 self._emit(ev)
@@ -367,7 +378,8 @@ class WorldProcess:
                 log.exception("rendering the arena failed")
             # wall-clock figures stay out of events.jsonl (a replay compares it): their own file
             try:
-                (Path(self.run_dir) / LATENCY_FILE).write_text(json.dumps(latency_counters(self.latency)))
+                (Path(self.run_dir) / LATENCY_FILE).write_text(json.dumps(
+                    latency_counters(self.latency, self.applied, self.stale)))
             except OSError as e:
                 log.error("cannot write %s: %s", LATENCY_FILE, e)
         self._emit(WorldEvent("end", self.sim.tick, self.sim.t, detail=counters))

@@ -306,14 +306,16 @@ class Supervisor:
 
     def _restart_world(self, world: Child, world_args: list[str], code: int, children: list[Child]) -> None:
         """The world died before the end: start it again from its last snapshot, with the clock
-        after every tick anyone can have seen (the last truth or event tick + truth_every)."""
+        after every tick anyone can have seen (the last truth or event tick + truth_every + 1:
+        in realtime the truth of a tick goes out after its perceptions)."""
         world.exit_codes.append(code)
         world.restarts += 1
         with self._lock:
             # after any tick a robot may have perceived: the newest event, truth or status tick
-            # (truth and status are lossy), plus one truth period
+            # (truth and status are lossy), plus one truth period, plus the tick whose
+            # perceptions may be out while its truth is not yet (realtime)
             seen = max([self.tick, *(v.seen_tick for v in self.views.values())])
-            resume = seen + self.sc.world.truth_every
+            resume = seen + self.sc.world.truth_every + 1
             for v in self.views.values():
                 v.late_since = None
         log.warning("world exited with code %s; restarting it from its snapshot at tick %d (%d)",

@@ -27,8 +27,9 @@ log = logging.getLogger(__name__)
 
 
 def next_time(t: float, period: float, phase: float) -> float:
-    """The first time after t on the grid (k + phase) * period, k an integer."""
-    return (math.floor(t / period - phase) + 1 + phase) * period
+    """The first time after t on the grid (k + phase) * period, k an integer (a t that lies on
+    the grid up to rounding counts as on it: 14.0 / 10 - 0.4 is 0.9999999999999999)."""
+    return (math.floor(t / period - phase + 1e-9) + 1 + phase) * period
 
 
 class RobotProcess:

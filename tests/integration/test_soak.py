@@ -21,6 +21,10 @@ def test_a_short_soak_records_latency_and_memory_of_every_process(tmp_path):
     lat = res["latency_ms"]
     assert lat["latency_n"] >= 100  # about one command per 0.1 s of the realtime run
     assert 0 < lat["latency_p50_ms"] <= lat["latency_p99_ms"] <= lat["latency_max_ms"] < 2000
+    # the world applies each robot's answer to the perception it just sent, not the one before
+    # (it waits for the period's end between the two): a stale command is the exception
+    assert lat["applied_commands"] >= 100 and lat["stale_commands"] < 0.2 * lat["applied_commands"]
+    assert "answered an older perception" in r.stdout
     assert set(res["memory"]) == {"router", "world", "r1"}
     for m in res["memory"].values():
         assert len(m["samples"]) >= 5 and m["baseline_mb"] > 10
