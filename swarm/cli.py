@@ -128,9 +128,11 @@ def up(
     from rich.live import Live
 
     from swarm.bus.session import check_endpoint
+    from swarm.fleet.spawn import die_with_parent
     from swarm.fleet.supervisor import Supervisor
     from swarm.fleet.table import fleet_table
 
+    die_with_parent()  # as a run of `swarm experiment run`: gone with the runner
     if sim_seconds is not None and wall_seconds is not None:
         raise SwarmError("give either --sim-seconds or --wall-seconds, not both")
     for name, v in (("--sim-seconds", sim_seconds), ("--wall-seconds", wall_seconds)):

@@ -25,7 +25,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.bus.session import free_tcp_endpoint
 from swarm.experiment.spec import Experiment
-from swarm.fleet.spawn import THREAD_ENV
+from swarm.fleet.spawn import PARENT_ENV, THREAD_ENV
 
 
 @dataclass(frozen=True)
@@ -124,7 +124,10 @@ def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
     """Run one (condition, seed) as a real fleet; record a failure instead of raising."""
     _set_aside(rs.run_dir)
     rs.run_dir.mkdir(parents=True)
-    env = {**os.environ, **THREAD_ENV}
+    # `swarm up` asks for SIGTERM when this process dies (and stops its fleet cleanly), so a
+    # killed runner leaves no fleet running; PR_SET_PDEATHSIG follows the starting thread, which
+    # waits for the run
+    env = {**os.environ, **THREAD_ENV, PARENT_ENV: str(os.getpid())}
     t0 = time.monotonic()
     for attempt in range(2):  # a free port can be taken between probing and binding
         with open(rs.run_dir / "up.log", "w") as log:

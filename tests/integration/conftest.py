@@ -5,9 +5,12 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import select
+import signal
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -86,3 +89,24 @@ def watching_status(endpoint: str, fleet: str, robot: str | None = "r1"):
 def pids(run_dir: Path) -> dict[str, int]:
     """Process name → pid of a running fleet, from its processes.json."""
     return {k: v["pid"] for k, v in json.loads((run_dir / "processes.json").read_text()).items()}
+
+
+def wait_gone(procs: dict[str, int], timeout: float) -> dict[str, int]:
+    """Wait for each process to exit, as an event (a pidfd is readable once it has exited); the
+    ones still running after `timeout` s are SIGKILLed and returned."""
+    alive = {}
+    deadline = time.monotonic() + timeout
+    for name, pid in procs.items():
+        try:
+            fd = os.pidfd_open(pid)
+        except ProcessLookupError:
+            continue
+        try:
+            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
+            if not ready:
+                alive[name] = pid
+        finally:
+            os.close(fd)
+    for pid in alive.values():
+        os.kill(pid, signal.SIGKILL)
+    return alive

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
+import time
+from pathlib import Path
 
 import pytest
 
-from tests.integration.conftest import CONFIGS, swarm
+from tests.integration.conftest import CONFIGS, pids, swarm, swarm_bg, wait_gone
 
 pytestmark = pytest.mark.integration
 
@@ -60,3 +62,49 @@ compare = ["fast", "slow"]
     assert again.returncode == 0, again.stderr
     assert "0 runs made now, 4 finished earlier, 0 failed" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in out.glob("runs/*/*/events.jsonl")} == stamp
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for task in (Path("/proc") / str(pid) / "task").iterdir():
+        out += [int(c) for c in (task / "children").read_text().split()]
+    return out
+
+
+def test_a_killed_runner_leaves_no_fleet_running(tmp_path):
+    """SIGKILL of `swarm experiment run` mid-run: its `swarm up` gets SIGTERM from the kernel
+    (PR_SET_PDEATHSIG), stops its fleet, and nothing of the run is left running."""
+    exp = tmp_path / "long.toml"
+    exp.write_text(f"""
+[experiment]
+name = "long"
+scenario = "{CONFIGS / 'ctf1.toml'}"
+seeds = 1
+episodes = 100000
+max_sim_seconds = 100000.0
+[conditions.only]
+""")
+    out = tmp_path / "out"
+    run = out / "runs" / "only" / "seed-1"
+    proc = swarm_bg("experiment", "run", str(exp), "--out", str(out), "--jobs", "1")
+    try:
+        # a bounded poll of the run's files: its port is the runner's choice, so there is no
+        # message to wait on before the world's `start` event is written
+        deadline = time.monotonic() + 90
+        events = run / "events.jsonl"
+        while not events.exists() or '"kind": "start"' not in events.read_text():
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the run did not start"
+            time.sleep(0.1)
+        ups = {f"up-{p}": p for p in _children(proc.pid)}
+        fleet = pids(run)
+        proc.kill()
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert len(ups) == 1 and set(fleet) == {"router", "world", "r1"}
+    alive = wait_gone({**ups, **fleet}, 30)
+    assert not alive, f"left running: {alive}"
+    s = json.loads((run / "summary.json").read_text())  # `swarm up` stopped cleanly
+    assert s["interrupted"] and not s["completed"]

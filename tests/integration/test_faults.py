@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
-import time
 
 import pytest
 
-from tests.integration.conftest import CONFIGS, pids, swarm_bg, watching_status
+from tests.integration.conftest import CONFIGS, pids, swarm_bg, wait_gone, watching_status
 
 pytestmark = pytest.mark.integration
 
@@ -225,20 +223,5 @@ def test_a_killed_supervisor_leaves_no_process_behind(tmp_path, endpoint):
         if proc.poll() is None:
             proc.kill()
     assert set(children) == {"router", "world", "r1"}
-    # wait on each process's exit as an event (pidfd: readable when it has exited)
-    alive = {}
-    deadline = time.monotonic() + 15
-    for name, pid in children.items():
-        try:
-            fd = os.pidfd_open(pid)
-        except ProcessLookupError:
-            continue
-        try:
-            ready, _, _ = select.select([fd], [], [], max(0.0, deadline - time.monotonic()))
-            if not ready:
-                alive[name] = pid
-        finally:
-            os.close(fd)
-    for pid in alive.values():
-        os.kill(pid, signal.SIGKILL)
+    alive = wait_gone(children, 15)
     assert not alive, f"left running: {alive}"
