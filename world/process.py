@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import os
 import threading
 import time
-from array import array
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,40 @@ LATENCY_FILE = "latency.json"
 """Control-loop latency percentiles of the run (`latency_counters`), in the run directory."""
 
 
-def latency_counters(latency: array, applied: int = 0, stale: int = 0) -> dict[str, float]:
+class LatencyHistogram:
+    """Latencies in constant memory: counts in log-spaced bins, 200 per decade from 1 us to
+    100 s, with the exact count and maximum. A percentile is the geometric middle of the bin
+    holding that rank, within 0.6 % of the exact value. (An array of every latency grew the
+    world by 2.9 MB an hour with 10 robots: 3 % in the hour-long soak.)"""
+
+    PER_DECADE = 200
+    LOG10_LO = -6.0
+    DECADES = 8
+
+    def __init__(self) -> None:
+        self.counts = np.zeros(self.PER_DECADE * self.DECADES, dtype=np.int64)
+        self.n = 0
+        self.max = 0.0
+
+    def add(self, seconds: float) -> None:
+        i = int((math.log10(max(seconds, 1e-12)) - self.LOG10_LO) * self.PER_DECADE)
+        self.counts[min(max(i, 0), len(self.counts) - 1)] += 1
+        self.n += 1
+        self.max = max(self.max, seconds)
+
+    def percentile(self, q: float) -> float:
+        """The q-th percentile (0-100) by nearest rank, in seconds; nan if empty."""
+        if self.n == 0:
+            return math.nan
+        rank = max(1, math.ceil(q / 100.0 * self.n))
+        if rank >= self.n:
+            return self.max
+        i = int(np.searchsorted(np.cumsum(self.counts), rank))
+        return min(10.0 ** (self.LOG10_LO + (i + 0.5) / self.PER_DECADE), self.max)
+
+
+def latency_counters(latency: LatencyHistogram, applied: int = 0, stale: int = 0
+                     ) -> dict[str, float]:
     """Percentiles of the control-loop latency (perception published -> command received), ms.
 
     The command is applied at the next tick after it arrived (lockstep: at once when the last
@@ -50,12 +83,11 @@ def latency_counters(latency: array, applied: int = 0, stale: int = 0) -> dict[s
     an older perception than the current one (`stale`: the robot's answer was not in by the
     period's end)."""
     out = {"applied_commands": float(applied), "stale_commands": float(stale)}
-    if not latency:
+    if not latency.n:
         return {"latency_n": 0.0, **out}
-    ms = np.frombuffer(latency, dtype=float) * 1000.0
-    p50, p90, p99 = np.percentile(ms, [50, 90, 99])
-    return {"latency_n": float(len(ms)), "latency_p50_ms": float(p50), "latency_p90_ms": float(p90),
-            "latency_p99_ms": float(p99), "latency_max_ms": float(ms.max()), **out}
+    p50, p90, p99 = (1000.0 * latency.percentile(q) for q in (50, 90, 99))
+    return {"latency_n": float(latency.n), "latency_p50_ms": p50, "latency_p90_ms": p90,
+            "latency_p99_ms": p99, "latency_max_ms": 1000.0 * latency.max, **out}
 
 
 class WorldProcess:
@@ -98,7 +130,7 @@ class WorldProcess:
         self._truth_pub = node.publisher(self.keys.truth(), lossless=False)
         self._sent_at: dict[int, float] = {}
         """Monotonic time each recent tick's perceptions went out (for the control-loop latency)."""
-        self.latency = array("d")
+        self.latency = LatencyHistogram()
         """Seconds from a perception's publication to its robot's command arriving, per command."""
         self.applied = 0
         self.stale = 0
@@ -173,7 +205,7 @@ class WorldProcess:
             self._latest[rid] = cmd
             sent = self._sent_at.get(cmd.tick)
             if sent is not None:
-                self.latency.append(time.monotonic() - sent)
+                self.latency.add(time.monotonic() - sent)
             self._cond.notify_all()
 
     def _on_alive(self, role: str, rid: str, present: bool) -> None:
