@@ -70,11 +70,16 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
         # a reader with the world's credentials sees what reaches the world's command subscription
         spy = _as(endpoint, secrets / "world.json5")
         arrived = {"r1": 0, "r2": 0}
+        controls, last = threading.Event(), threading.Event()
 
         def on_cmd(key, cmd):
             if cmd.tick == 10**9:  # the marker: only the thief sends it
                 with lock:
                     arrived[spy.keys.robot_of(key)] += 1
+                    if arrived["r1"] >= 3:
+                        controls.set()
+            elif cmd.tick == 10**9 + 1:  # the thief's last message, on its own key
+                last.set()
 
         spy.subscribe(spy.keys.all_cmds(), Command, on_cmd)
         forged = thief.publisher(thief.keys.cmd("r2"), lossless=True)
@@ -83,11 +88,12 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
         while time.monotonic() < deadline:  # until the control (its own key) is seen to arrive
             forged.put(Command(tick=10**9, motor=(1.0, 1.0)))
             own.put(Command(tick=10**9))
-            time.sleep(0.1)
-            with lock:
-                if arrived["r1"] >= 3:
-                    break
-        time.sleep(1.0)
+            if controls.wait(0.1):
+                break
+        # one session's puts arrive in order: once this one is in, any forged one would be too
+        forged.put(Command(tick=10**9, motor=(1.0, 1.0)))
+        own.put(Command(tick=10**9 + 1))
+        assert last.wait(20), "the thief's own last command never arrived"
         with pytest.raises(BusError, match="router unreachable"):
             wrong = json.loads((secrets / "robot-r1.json5").read_text())
             wrong["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
