@@ -212,6 +212,74 @@ def replay(
     raise typer.Exit(code)
 
 
+@app.command()
+@user_errors
+def debug(
+    config: Annotated[Path, typer.Argument(help="Scenario TOML, or an experiment TOML with --condition.")],
+    seed: SeedOpt = None,
+    sim_seconds: Annotated[float, typer.Option(help="Simulated seconds to run.")] = 600.0,
+    condition: Annotated[str | None, typer.Option(
+        help="With an experiment file: the condition whose scenario to run.")] = None,
+    robot: Annotated[list[str] | None, typer.Option(
+        "--robot", help="Record only these robots' decisions (default: every learner).")] = None,
+    out: Annotated[Path | None, typer.Option(
+        help="Write every decision as a JSON line here.")] = None,
+    json_file: Annotated[Path | None, typer.Option("--json", help="Write the summary here.")] = None,
+) -> None:
+    """Replay a lockstep run in this process (the fleet's run with the same seed) and record
+    every decision of the learning robots: the interaction, its region, the Q values, counts and
+    failure rates after it, the next action, splits and merges. Prints per robot the deliveries
+    per base, the share of the best base after the first visit, what it did while holding an
+    object, how its carries ended and its regions."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from swarm.experiment import spec as exspec
+    from swarm.fleet.debug import trace
+
+    if sim_seconds <= 0:
+        raise SwarmError(f"--sim-seconds: {sim_seconds} is out of range; use a positive number")
+    text = config.read_text(encoding="utf-8") if config.is_file() else ""
+    if condition is not None or text.lstrip().startswith("[experiment]") or "\n[experiment]" in text:
+        ex = exspec.load(config)
+        names = [c.name for c in ex.conditions]
+        if condition not in names:
+            raise SwarmError(f"--condition: {condition!r} is not a condition of {config}; "
+                             f"use one of {', '.join(names)}")
+        sc = next(c.scenario for c in ex.conditions if c.name == condition)
+        seed = sc.seed if seed is None else seed
+    else:
+        sc = _load(config, seed)
+        seed = sc.seed
+    unknown = [r for r in robot or [] if r not in sc.robot_ids]
+    if unknown:
+        raise SwarmError(f"--robot: no robot {unknown[0]!r} in the scenario; robots: "
+                         f"{', '.join(sc.robot_ids)}")
+    summary = trace(sc, seed, sim_seconds, out, robot)
+    console = Console(soft_wrap=True)
+    table = Table(title=f"{sc.scenario.name}, seed {seed}, {summary['sim_seconds']:.0f} s "
+                        f"(best base {summary['best_base']})")
+    for col in ("robot", "deliveries", "best after first", "reward", "while holding",
+                "carries (failed)", "regions / splits / merges"):
+        table.add_column(col)
+    for rid, r in summary["robots"].items():
+        hit, later = r["best_after_first"]
+        carries = r.get("carries")
+        table.add_row(
+            rid, ", ".join(f"{b} {n}" for b, n in r["deliveries"].items()),
+            f"{hit}/{later}" if later else "-", f"{r['reward']:.0f}",
+            ", ".join(f"{a} {n}" for a, n in r.get("actions_holding", {}).items()) or "-",
+            f"{carries['n']} ({carries['failed']})" if carries else "-",
+            f"{r['regions']:.0f} / {r['splits']:.0f} / {r['merges']:.0f}" if "regions" in r else "-")
+    console.print(table)
+    if json_file is not None:
+        json_file.write_text(json.dumps(summary, indent=1))
+    if out is not None:
+        console.print(f"decisions: {out}")
+
+
 def _print_summary(console, s: dict) -> None:
     d = s["deliveries"]
     per_base = ", ".join(f"{b} {n}" for b, n in d["per_base"].items())

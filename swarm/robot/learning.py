@@ -29,6 +29,8 @@ the task as separate experiments).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from swarm.affordance.chooser import AffordanceChooser, RandomChooser
@@ -74,6 +76,10 @@ class LearningController:
         self._t0 = 0.0
         self._last_t: float | None = None
         self._state = "start"
+        self._ended = None
+        self.on_interaction: Callable[[dict], None] | None = None
+        """Called after each recorded interaction with what the strategy saw and chose (for
+        `swarm debug`; None in a normal run)."""
         self.imitator = make_imitator(scenario, robot, self.observation) if robot.imitation else None
         self.affordances: AffordanceObserver | None = None
         self.chooser: AffordanceChooser | RandomChooser | None = None
@@ -158,15 +164,30 @@ class LearningController:
         else:
             self._r += motivation.r[a]
             self._rho_integral += motivation.rho[a] * dt
-        result = self.skills[self._action].step(p)
+        if self._ended is not None:  # the skill started last tick ended at once
+            result, self._ended = self._ended, None
+        else:
+            result = self.skills[self._action].step(p)
         if result.status != RUNNING:
             o = self.observation(p)
             d = p.t - self._t0
             rho = self._rho_integral / d if d > 0 else 0.0
-            strategy.observe(o, (self._r, rho), d, result.status == "failure",
-                             action=self._action, rng=self.rng)
+            done, o0, r = self._action, self._o0, self._r
+            s0 = strategy.region(o0)
+            s1 = strategy.observe(o, (r, rho), d, result.status == "failure", action=done,
+                                  rng=self.rng)
             self._start(strategy.act(o, self.rng), p)
+            if self.on_interaction is not None:
+                self.on_interaction({
+                    "t": p.t, "o": o0.tolist(), "s": s0, "a": done, "d": d, "r": r, "rho": rho,
+                    "failed": result.status == "failure", "o2": o.tolist(), "s2": s1,
+                    "next": self._action, "holding": p.self_state.holding >= 0,
+                    "change": strategy.last_change, "strategy": strategy})
             result = self.skills[self._action].step(p)
+            if result.status != RUNNING:
+                # it ends on its first tick: recorded at the next one (d = one period), not
+                # stepped again, where its start would be forgotten
+                self._ended = result
         return Command(tick=p.tick, motor=result.motor, grip=result.grip, lift=result.lift)
 
     def _explore(self, p: Perception) -> Command:
@@ -207,6 +228,7 @@ class LearningController:
         if self.affordances is not None and "affordances" in data:
             self.affordances.table = AffordanceTable.from_dict(data["affordances"])
         self._action = None
+        self._ended = None
         self._last_t = None
 
     def _start(self, action: int, p: Perception) -> None:
@@ -214,5 +236,6 @@ class LearningController:
         self._r = 0.0
         self._rho_integral = 0.0
         self._t0 = p.t
+        self._o0 = self.observation(p)
         self.skills[self._action].start(p)
         self._state = self.skills[self._action].name

@@ -11,17 +11,14 @@ import logging
 import math
 import queue
 import threading
-from dataclasses import replace
 from pathlib import Path
 
 from swarm.bus.node import Node
 from swarm.config import Scenario
 from swarm.motivation import MotivationState
-from swarm.motivation import build as build_motivation
 from swarm.protocol import Perception, RobotStatus
 from swarm.robot import checkpoint
-from swarm.robot.controller import make_controller
-from swarm.seeding import robot_rng
+from swarm.robot.core import Robot
 
 log = logging.getLogger(__name__)
 
@@ -44,11 +41,9 @@ class RobotProcess:
         self._phase = index / len(scenario.robots)
         """Where in each status and checkpoint period this robot's fall (a fraction): spread
         over the fleet, not all on one tick, where they would delay every robot's command."""
-        self.controller = make_controller(
-            scenario, self.cfg, robot_rng(seed, len(scenario.robots), index))
-        self.motivation = build_motivation(
-            scenario.motivation, {b.id: b.value for b in scenario.world.bases})
-        self.reward = 0.0
+        self.robot = Robot(scenario, robot_id, seed)
+        self.controller = self.robot.controller
+        self.motivation = self.robot.motivation
         self._ckpt = checkpoint.path_for(run_dir, robot_id) if run_dir is not None else None
         self._next_ckpt = 0.0
         self._last_p: Perception | None = None
@@ -64,11 +59,7 @@ class RobotProcess:
         self._cmd = node.publisher(keys.cmd(robot_id), lossless=self.lockstep)
         self._status = node.publisher(keys.status(robot_id), lossless=False)
         self.restarts = restarts
-        self.deliveries = 0
-        self.ticks = 0
         self._next_status = 0.0
-        self._last_led = 0.0
-        self._last_t: float | None = None
 
     def _restore(self) -> None:
         loaded = checkpoint.load(self._ckpt, self.id)
@@ -112,15 +103,9 @@ class RobotProcess:
 
     def handle(self, p: Perception) -> None:
         """Run the controller on one perception and publish its command (and status)."""
-        m = self.motivation.perceive(p, self.id)
-        dt = 0.0 if self._last_t is None else p.t - self._last_t
-        self._last_t = p.t
-        self.reward += sum(m.r) + sum(m.rho) * dt  # Eq. 5.11: transition rewards + rates
-        cmd = replace(self.controller.step(p, m), led=m.wellbeing)
+        cmd = self.robot.step(p)
+        m = self.robot.last
         self._cmd.put(cmd)
-        self.ticks += 1
-        self._last_led = cmd.led
-        self.deliveries += sum(1 for e in p.events if e.kind == "delivered" and e.robot == self.id)
         self._last_p = p
         if self._ckpt is not None and p.t >= self._next_ckpt:
             self._next_ckpt = next_time(p.t, self.cfg.checkpoint_period, self._phase)
@@ -129,9 +114,9 @@ class RobotProcess:
             self._next_status = next_time(p.t, self.cfg.status_period, self._phase)
             self._status.put(RobotStatus(
                 id=self.id, tick=p.tick, t=p.t, controller=self.controller.name,
-                state=self.controller.state(), deliveries=self.deliveries, led=cmd.led,
+                state=self.controller.state(), deliveries=self.robot.deliveries, led=cmd.led,
                 dropped=self.node.drops.total, restarts=self.restarts,
-                extra={"wellbeing": m.wellbeing, "mu": m.mu[m.active], "reward": self.reward,
+                extra={"wellbeing": m.wellbeing, "mu": m.mu[m.active], "reward": self.robot.reward,
                        "active_drive": float(m.active),
                        "checkpoint_fallbacks": float(self.checkpoint_fallbacks),
                        "checkpoint_failures": float(self.checkpoint_failures),

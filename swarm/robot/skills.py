@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from swarm.config import RobotConfig
 from swarm.protocol import Perception
-from swarm.robot.scripted import nearest_free_object, steer_to
+from swarm.robot.scripted import BACKOFF_TICKS, nearest_free_object, steer_to
 
 RUNNING, SUCCESS, FAILURE = "running", "success", "failure"
 
@@ -48,20 +48,42 @@ class _Common:
     blind_limit: int = 60
     """Ticks without seeing its target before it gives up."""
     stuck_limit: int = 40
-    """Ticks of bumper contact without motion before it gives up."""
+    """Ticks of bumper contact without motion before it backs off (or gives up)."""
+    backoffs: int = 2
+    """Times it backs off when stuck (reverse, then turn, as the scripted robots do) before a
+    further stuck gives up; 0: give up at the first (the earlier skills). Two robots that drive
+    into each other stay pinned until one backs off: measured on ctf3 with six learners, carries
+    that ended in a stuck failure while the robot still held its object, one after another."""
 
     def _reset(self, p: Perception) -> None:
         self._t0 = p.t
         self._blind = 0
         self._stuck = 0
+        self._backing = 0
+        self._backed = 0
+        self._turn = 1.0
 
     def _common_failure(self, p: Perception, seen: bool) -> bool:
         me = p.self_state
         self._blind = 0 if seen else self._blind + 1
         moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
-        self._stuck = self._stuck + 1 if me.bumper and not moving else 0
+        backing = self._backing > 0
+        self._stuck = self._stuck + 1 if me.bumper and not moving and not backing else 0
+        if self._stuck > self.stuck_limit and self._backed < self.backoffs:
+            self._stuck = 0
+            self._backed += 1
+            self._backing = 2 * BACKOFF_TICKS
+            self._turn = -self._turn if self._backed > 1 else (1.0 if p.tick % 2 else -1.0)
         return (p.t - self._t0 > self.time_limit or self._blind > self.blind_limit
                 or self._stuck > self.stuck_limit)
+
+    def _backoff(self, grip: bool) -> SkillStep | None:
+        """While backing off: reverse, then turn on the spot (holding what is held)."""
+        if self._backing <= 0:
+            return None
+        self._backing -= 1
+        motor = (-0.6, 0.0) if self._backing >= BACKOFF_TICKS else (0.0, self._turn)
+        return SkillStep(motor, grip)
 
 
 class ApproachObject(_Common):
@@ -75,6 +97,8 @@ class ApproachObject(_Common):
         self.depth = m.gripper_length
         self.half_span = m.gripper_span / 2
         self._grasping = 0
+        self.holding_succeeds = False
+        """True: the skill succeeds at once when an object is already held (the earlier reading)."""
 
     def start(self, p: Perception) -> None:
         self._reset(p)
@@ -83,7 +107,13 @@ class ApproachObject(_Common):
     def step(self, p: Perception) -> SkillStep:
         me = p.self_state
         if me.gripper == "holding":
-            return SkillStep((0.0, 0.0), True, SUCCESS)
+            # Seized: success. Holding already when it starts, another object cannot be seized:
+            # the skill does not apply, so it fails (keeping the held one). As a success it was
+            # a 0.1-s self-loop that in a region mixing holding and not holding looked as good
+            # as the region itself; as a failure its failure rate there tells the failure
+            # heuristic (Eq. 5.27) where it applies (tests/strategy/test_carry.py).
+            started_holding = p.t == self._t0 and not self.holding_succeeds
+            return SkillStep((0.0, 0.0), True, FAILURE if started_holding else SUCCESS)
         if self._grasping:
             self._grasping -= 1
             if me.gripper == "closed" or self._grasping == 0:  # closed on nothing
@@ -92,6 +122,9 @@ class ApproachObject(_Common):
         obj = nearest_free_object(p)
         if self._common_failure(p, obj is not None):
             return SkillStep((0.0, 0.0), False, FAILURE)
+        backing = self._backoff(False)
+        if backing is not None:
+            return backing
         if obj is None:
             return SkillStep((0.0, 0.8), False)  # turn on the spot to look around
         if (self.front <= obj.x <= self.front + 0.8 * self.depth
@@ -111,6 +144,8 @@ class ApproachBase(_Common):
         self.robot_id = robot_id
         self.base_id = base_id
         self._carrying = False
+        self.on_base_succeeds = False
+        """True: empty-handed on the base at the start is a success (the earlier reading)."""
 
     def start(self, p: Perception) -> None:
         self._reset(p)
@@ -126,10 +161,17 @@ class ApproachBase(_Common):
         base = next((b for b in p.bases if b.id == self.base_id), None)
         if self._common_failure(p, base is not None):
             return SkillStep((0.0, 0.0), False, FAILURE)
+        backing = self._backoff(self._carrying)
+        if backing is not None:
+            return backing
         if base is None:
             return SkillStep((0.2, 0.6), self._carrying)
         if not self._carrying and math.hypot(base.x, base.y) < base.radius:
-            return SkillStep((0.0, 0.0), False, SUCCESS)
+            # empty-handed on the base: done, unless it started there, where it does not apply
+            # (as ApproachObject while holding): a 0.1-s success that changes nothing is a
+            # self-loop the greedy policy repeats (measured: 30 in a row on yellow, ctf3)
+            started_on = p.t == self._t0 and not self.on_base_succeeds
+            return SkillStep((0.0, 0.0), False, FAILURE if started_on else SUCCESS)
         return SkillStep(steer_to(base.x, base.y, gain=1.5), self._carrying)
 
 

@@ -77,6 +77,26 @@ class StrategyConfig:
     split_min_part: int = _p(2, lo=1, integer=True)
     """... and a part of fewer observations joins its nearest larger part (ours: an outlier of a
     continuous cloud is no region of its own)."""
+    split_depth: int = _p(2, lo=0, hi=8, integer=True)
+    """Before a split, its groups are re-drawn as far as the observations can tell them apart:
+    a decision tree of this depth (leaves of at least `min_split_visits` observations) predicts
+    each grouped observation's group from the observation, and a split left with fewer than two
+    groups is not made (swarm/strategy/connected.py `supported_groups`). The thesis clusters by
+    outcome alone (§5.5.1-5.5.2; 0 turns this off). Ours, because a stochastic outcome (a skill
+    that fails 30 % of the time anywhere) otherwise splits a region into random halves again and
+    again, and an outcome cluster mixes states that must be told apart (a failed carry and an
+    empty-handed drive): tests/strategy/test_carry.py."""
+    split_alpha: float = _p(1e-3, lo=0.0, hi=1.0)
+    """... and the re-drawn groups must explain the proposed ones on the observations the tree
+    did not see at this significance (chi-square test of independence; ours)."""
+    transition_q: str = _p("trace", choices=("trace", "successor"))
+    """Transition heuristic, Eq. 5.24-5.25: the spread of Q(s, a, s') over the successor regions
+    with Eq. 5.23's mean statistics ("successor": Eq. 5.25 as printed, the default), or over the
+    greedy traces, each with its own duration and reward ("trace": §5.5.1's wording, "the values
+    for Q(s, a, s') calculated for all the greedy traces"). The printed form is blind to traces that
+    differ in reward but end in the same region, and to everything while there is one region; the
+    trace form sees both, but on the L-mazes of Fig. 5.5 it found the shortest path in 16 of 24
+    seeds against 18 of 24 (10 x 8, with split_depth 2), so it is not the default."""
     kmeans_n_init: int = _p(3, lo=1, integer=True)
     """Transition heuristic: KMeans restarts (n_init), seeded from the generator passed in (ours)."""
     tree_buffer: int = _p(64, lo=1, integer=True)

@@ -82,3 +82,44 @@ def split_groups(groups: Sequence[np.ndarray], observations_of, gap: float,
         _, first = np.unique(parts, return_index=True)
         out.extend(g[parts == parts[i]] for i in sorted(first))
     return tuple(out)
+
+
+
+def supported_groups(groups: Sequence[np.ndarray], observations_of, depth: int,
+                     min_leaf: int, alpha: float = 1e-3,
+                     leaf_fraction: float = 0.1) -> tuple[np.ndarray, ...]:
+    """The groups as far as the observations can tell them apart: a decision tree of at most
+    `depth` levels (scikit-learn's CART, leaves of at least `min_leaf` observations and of
+    `leaf_fraction` of them) learns the
+    group of each grouped observation from the observation, and each observation goes to the
+    group its leaf predicts. Groups no leaf predicts vanish, so a partition the observations do
+    not support (a stochastic outcome spread over the same places) collapses to fewer groups,
+    and a supported one becomes a cut along the observations' axes (holding an object or not:
+    the distance to the object is 0 or not). The re-drawn groups must also explain the original
+    ones: a chi-square test of independence (scipy) between the two must reject at `alpha`;
+    else one group is returned (a tree finds some cut in any noise: the leaf size and the test
+    keep it from taking one; a test on held-out halves was too weak with the 10-20 traces a young
+    region has). depth <= 0 returns
+    the groups unchanged."""
+    from scipy.stats import chi2_contingency
+    from sklearn.tree import DecisionTreeClassifier
+
+    groups = [np.asarray(g) for g in groups if len(g)]
+    if depth <= 0 or len(groups) < 2:
+        return tuple(groups)
+    ids = np.concatenate(groups)
+    labels = np.repeat(np.arange(len(groups)), [len(g) for g in groups])
+    tree = DecisionTreeClassifier(max_depth=int(depth), min_samples_leaf=max(1, int(min_leaf)),
+                                  random_state=0)
+    x = observations_of(ids)
+    tree.set_params(min_samples_leaf=max(1, int(min_leaf), int(np.ceil(leaf_fraction * len(ids)))))
+    predicted = tree.fit(x, labels).predict(x)
+    used = np.unique(predicted)
+    if len(used) < 2:
+        return (ids,)
+    table = np.zeros((len(used), len(groups)))
+    np.add.at(table, (np.searchsorted(used, predicted), labels), 1)
+    table = table[:, table.sum(axis=0) > 0]
+    if min(table.shape) < 2 or chi2_contingency(table).pvalue > alpha:
+        return (ids,)
+    return tuple(ids[predicted == j] for j in used)

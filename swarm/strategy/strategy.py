@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from swarm.strategy.config import StrategyConfig, StrategyError
-from swarm.strategy.connected import split_groups
+from swarm.strategy.connected import split_groups, supported_groups
 from swarm.strategy.experience import Experience
 from swarm.strategy.exploration import choose_action, decayed_epsilon, greedy_probability
 from swarm.strategy.heuristics import Heuristic, Merge, Proposal, Split, make_heuristics
@@ -69,6 +69,8 @@ class Strategy:
         self._explored = 0
         self._explore_p = float(self.config.epsilon)
         self.last_change: str | None = None
+        self.rejected = 0
+        """Split proposals that the observations did not support (`supported_groups`)."""
 
     @property
     def n_actions(self) -> int:
@@ -149,16 +151,19 @@ class Strategy:
             return
         for h in self.heuristics:
             proposal = h.propose(self.model, region, rng)
-            if proposal is not None:
-                self._apply(proposal)
+            if proposal is not None and self._apply(proposal):
                 return
 
-    def _apply(self, proposal: Proposal) -> None:
+    def _apply(self, proposal: Proposal) -> bool:
         if isinstance(proposal, Split):
-            ab, gap = self.model.abstraction, self.model.config.split_gap
-            groups = split_groups(proposal.groups,
-                                  lambda ids: self.model.experience.observations(ids) / ab.scale, gap,
-                                  self.model.config.split_extent, self.model.config.split_min_part)
+            ab, c = self.model.abstraction, self.model.config
+            scaled = lambda ids: self.model.experience.observations(ids) / ab.scale  # noqa: E731
+            groups = supported_groups(proposal.groups, scaled, c.split_depth,
+                                      max(2, c.min_split_visits // 2), c.split_alpha)
+            if len(groups) < 2:
+                self.rejected += 1
+                return False
+            groups = split_groups(groups, scaled, c.split_gap, c.split_extent, c.split_min_part)
             new = self.model.split(proposal.region, groups)
             self.last_change = f"split {proposal.region} -> {new}: {proposal.reason}"
         elif isinstance(proposal, Merge):
@@ -167,6 +172,7 @@ class Strategy:
         else:
             raise StrategyError(f"unknown proposal {proposal!r}")
         log.debug("%s", self.last_change)
+        return True
 
     # -- policy -------------------------------------------------------------------------------
     def region(self, observation: np.ndarray) -> int | None:
@@ -217,6 +223,7 @@ class Strategy:
             "explored_fraction": self._explored / self._acts if self._acts else 0.0,
             "splits": float(m.splits),
             "merges": float(m.merges),
+            "rejected_splits": float(self.rejected),
             "sweep_pending": float(m.sweeping.pending),
             "backups": float(m.sweeping.backups),
         }

@@ -11,12 +11,27 @@ and the region is split when QVar > theta_TV (Eq. 5.26). The split clusters the 
 traces with similar Q go together, and makes one region per cluster; the other observations of
 s go to the nearest cluster (Eq. 5.22).
 
+Reading of Eq. 5.24-5.25 (`transition_q`). §5.5.1 says "the variance of the values for
+Q(s, a, s') calculated for all the greedy traces belonging to the same region". By default
+("trace") every greedy trace i has its own value from its own duration d_i, reward r_i and
+reward rate rho_i and the value of the region it reached:
+
+    Q_i = e^{-beta d_i} (r_i + V(s'_i)) + (1 - e^{-beta d_i}) / beta * rho_i        (Eq. 5.23)
+
+and QVar is their mean squared deviation over V_max^abs^2. Grouped by successor this is exactly
+Eq. 5.25's sum over s' weighted by P(s'|s, a), with each successor's own spread added. The other
+reading ("successor") puts Eq. 5.23's *mean* statistics per successor into Eq. 5.25: it cannot see
+traces that differ in reward but end in the same region — a carry that delivers 10,000 and an
+empty-handed drive to the same base — and it is 0 while there is only one region, so a learner
+whose first region the failure heuristic does not split never splits at all (measured: one region
+after 2,400 s, and the toy SMDP of tests/strategy/test_carry.py).
+
 Choices where the thesis is open:
-- Qbar is the P-weighted mean, the mean that makes Eq. 5.25 a variance.
+- Qbar is the P-weighted mean (the mean over the traces), the mean that makes Eq. 5.25 a variance.
 - V_max^abs = max_s |V(s)| over all regions; while it is 0 (nothing learned yet) QVar is
   undefined and nothing is split.
-- Clustering is 1-D KMeans on the traces' Q values with k = min(`split_clusters`, number of
-  distinct values), `n_init` fixed and the seed drawn from the generator passed in (0 if none),
+- Clustering is 1-D KMeans on the traces' Q values (each trace's own, or its successor's
+  mean) with k = min(`split_clusters`, number of distinct values), `n_init` fixed and the seed drawn from the generator passed in (0 if none),
   so a run is reproducible.
 - As for the failure heuristic, at least `min_split_visits` greedy traces and fewer than
   `max_regions` regions are required.
@@ -30,6 +45,27 @@ from sklearn.cluster import KMeans
 from swarm.strategy.config import StrategyConfig
 from swarm.strategy.heuristics import Proposal, Split, splittable_action
 from swarm.strategy.model import RegionModel
+
+
+def trace_values(model: RegionModel, traces: np.ndarray) -> np.ndarray:
+    """Q_i of Eq. 5.23 for each trace (row id) from its own outcome and V of its successor."""
+    d, r, rho, _ = model.experience.outcomes(traces)
+    succ = model.abstraction.regions_of(traces + 1)
+    values, init = model.sweeping.values, model.sweeping.initial_q
+    v = np.fromiter((values.get(int(s2), init) for s2 in succ), dtype=float, count=len(succ))
+    beta = model.smdp.beta
+    g = np.exp(-beta * np.asarray(d, dtype=float))
+    return g * (np.asarray(r, dtype=float) + v) + (1.0 - g) / beta * np.asarray(rho, dtype=float)
+
+
+def trace_qvar(model: RegionModel, region: int, action: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """(QVar over the greedy traces, their ids, their Q_i) for `action` in `region`."""
+    traces = model.traces(region, action)
+    q = trace_values(model, traces)
+    vmax = max((abs(v) for v in model.sweeping.values.values()), default=0.0)
+    if len(q) < 2 or vmax == 0.0:
+        return 0.0, traces, q
+    return float(np.mean((q.mean() - q) ** 2)) / vmax**2, traces, q
 
 
 def qvar(model: RegionModel, region: int, action: int) -> tuple[float, list[int], np.ndarray]:
@@ -58,6 +94,7 @@ class TransitionHeuristic:
         self.max_regions = config.max_regions
         self.clusters = config.split_clusters
         self.n_init = config.kmeans_n_init
+        self.per_trace = config.transition_q == "trace"
 
     def propose(self, model: RegionModel, region: int,
                 rng: np.random.Generator | None) -> Proposal | None:
@@ -65,12 +102,19 @@ class TransitionHeuristic:
         a = splittable_action(model, region, self.min_visits, self.max_regions)
         if a is None:
             return None
-        value, succ, q = qvar(model, region, a)
-        if value <= self.theta_tv:
-            return None
-        traces = model.traces(region, a)
-        after = model.abstraction.regions_of(traces + 1)
-        trace_q = q[np.searchsorted(np.asarray(succ), after)]
+        if self.per_trace:
+            value, traces, trace_q = trace_qvar(model, region, a)
+            if value <= self.theta_tv:
+                return None
+            what = f"{len(traces)} traces"
+        else:
+            value, succ, q = qvar(model, region, a)
+            if value <= self.theta_tv:
+                return None
+            traces = model.traces(region, a)
+            after = model.abstraction.regions_of(traces + 1)
+            trace_q = q[np.searchsorted(np.asarray(succ), after)]
+            what = f"{len(succ)} successors"
         k = min(self.clusters, len(np.unique(trace_q)))
         if k < 2:
             return None
@@ -80,4 +124,4 @@ class TransitionHeuristic:
         groups = tuple(traces[labels == j] for j in range(k) if np.any(labels == j))
         if len(groups) < 2:
             return None
-        return Split(region, groups, f"QVar {value:.3f} of action {a} over {len(succ)} successors")
+        return Split(region, groups, f"QVar {value:.3f} of action {a} over {what}")

@@ -105,3 +105,43 @@ def test_factored_perception_of_eq_7_6():
     assert ("object", "angle") not in alone and ("red", "angle") in alone
     assert set(factored_perception(p, ("distance",))) == {("object", "distance"), ("red", "distance"),
                                                          ("black", "distance")}
+
+
+def test_approach_object_does_not_apply_while_holding():
+    s = ApproachObject(R)
+    s.start(perc(gripper="holding", holding=0))
+    st = s.step(perc(gripper="holding", holding=0))
+    assert st.status == FAILURE and st.grip  # fails at once and keeps what it holds
+    s.holding_succeeds = True  # the earlier reading
+    s.start(perc(gripper="holding", holding=0))
+    assert s.step(perc(gripper="holding", holding=0)).status == SUCCESS
+
+
+def test_approach_base_does_not_apply_when_it_starts_on_the_base_empty_handed():
+    on = (SeenBase("red", 0.1, 0.0, 0.5),)
+    s = ApproachBase("r1", "red")
+    s.start(perc(bases=on))
+    assert s.step(perc(bases=on)).status == FAILURE
+    s.on_base_succeeds = True
+    s.start(perc(bases=on))
+    assert s.step(perc(bases=on)).status == SUCCESS
+
+
+def test_a_stuck_carry_backs_off_twice_before_it_fails():
+    s = ApproachBase("r1", "black", stuck_limit=3)
+    s.start(perc(gripper="holding", holding=0))
+    motors, statuses, t = [], [], 0.0
+    for _ in range(80):
+        t += 0.1
+        st = s.step(perc(t, gripper="holding", holding=0, bumper=True))
+        motors.append(st.motor)
+        statuses.append(st.status)
+        if st.status != RUNNING:
+            break
+    assert statuses[-1] == FAILURE
+    reversing = [m for m in motors if m[0] < 0]
+    assert len(reversing) >= 2 * 12  # two back-offs of 12 ticks reversing each
+    s = ApproachBase("r1", "black", stuck_limit=3, backoffs=0)  # the earlier skills
+    s.start(perc(gripper="holding", holding=0))
+    assert [s.step(perc(0.1 * k, gripper="holding", holding=0, bumper=True)).status
+            for k in range(1, 6)][-1] == FAILURE

@@ -1,0 +1,101 @@
+"""`swarm debug`: an exact in-process replay of a lockstep run that records every decision.
+
+The run is `swarm.fleet.inproc` (the fleet's lockstep run with the same seed, through the wire
+codec); each learning robot's controller reports every interaction it records
+(`LearningController.on_interaction`), and this module writes them one JSON line each:
+
+    {"robot", "t", "o", "s", "a", "action", "d", "r", "rho", "failed", "o2", "s2", "next",
+     "holding", "q", "n", "f", "regions", "change"}
+
+`o` -> `o2` is the interaction (Eq. 5.1) in the region `s` it started in, `q`/`n`/`f` the Q values,
+counts and failure rates of every action in the region of `o2` after the strategy learned from
+it, `next` the action then chosen and `change` the split or merge it caused. The summary says,
+per robot, what the issue of converging in company asks: deliveries per base, the share of the
+best base after the first visit, what the robot did while holding an object and how its carries
+ended, and the abstraction (regions, splits, merges).
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from swarm.config import Scenario
+from swarm.fleet import inproc
+from swarm.robot.core import Robot
+
+
+def best_base_share(bases: list[str], best: str) -> tuple[int, int]:
+    """(deliveries to `best` after the first one there, deliveries after it): the share of the
+    best base after the first visit."""
+    if best not in bases:
+        return 0, 0
+    later = bases[bases.index(best) + 1:]
+    return sum(b == best for b in later), len(later)
+
+
+def trace(scenario: Scenario, seed: int, sim_seconds: float, out: Path | None = None,
+          robots: list[str] | None = None) -> dict[str, Any]:
+    """Run in process, write the decisions of `robots` (all learners if None) to `out` (JSON
+    lines) and return the summary."""
+    records: dict[str, list[dict]] = {}
+    fh = open(out, "w") if out is not None else None  # noqa: SIM115 (closed below)
+
+    def attach(robot: Robot) -> None:
+        ctl = robot.controller
+        if not hasattr(ctl, "on_interaction") or (robots and robot.id not in robots):
+            return
+        names = [s.name for s in ctl.skills]
+        mine = records.setdefault(robot.id, [])
+
+        def hook(d: dict, rid: str = robot.id) -> None:
+            st = d.pop("strategy")
+            s2 = d["s2"]
+            m = st.model
+            rec = {"robot": rid, **d, "action": names[d["a"]] if d["a"] < len(names) else str(d["a"]),
+                   "q": [round(float(q), 4) for q in m.sweeping.q_values(s2)],
+                   "n": [m.smdp.n_sa(s2, a) for a in range(st.n_actions)],
+                   "f": [round(m.smdp.failure_rate(s2, a), 4) for a in range(st.n_actions)],
+                   "regions": st.n_regions}
+            mine.append(rec)
+            if fh is not None:
+                fh.write(json.dumps(rec) + "\n")
+            st.last_change = None
+
+        ctl.on_interaction = hook
+
+    try:
+        run = inproc.run(scenario, seed, sim_seconds=sim_seconds, on_start=attach)
+    finally:
+        if fh is not None:
+            fh.close()
+    return summarize(scenario, run, records)
+
+
+def summarize(scenario: Scenario, run: inproc.InprocRun, records: dict[str, list[dict]]) -> dict:
+    values = {b.id: b.value for b in scenario.world.bases}
+    best = max(values, key=values.get) if values else ""
+    per: dict[str, Any] = {}
+    for rid, robot in run.robots.items():
+        bases = [e.base for e in run.deliveries() if e.robot == rid]
+        hit, later = best_base_share(bases, best)
+        row: dict[str, Any] = {"deliveries": dict(Counter(bases)), "reward": robot.reward,
+                               "best_after_first": [hit, later]}
+        recs = records.get(rid, [])
+        if recs:
+            holding = [r for r in recs if r["o"][0] == 0.0]
+            carries = [r for r in holding if r["action"].startswith("approach_")
+                       and r["action"] != "approach_object"]
+            row["actions_holding"] = dict(Counter(r["action"] for r in holding))
+            row["actions_empty"] = dict(Counter(r["action"] for r in recs if r["o"][0] != 0.0))
+            row["carries"] = {"n": len(carries), "failed": sum(r["failed"] for r in carries),
+                              "mean_s": float(np.mean([r["d"] for r in carries])) if carries else 0.0}
+            st = robot.controller.strategies[0].status()
+            row.update({k: st[k] for k in ("regions", "splits", "merges", "rejected_splits",
+                                           "explored_fraction", "experience")})
+        per[rid] = row
+    return {"sim_seconds": run.sim_seconds, "best_base": best, "robots": per}
