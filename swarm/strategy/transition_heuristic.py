@@ -31,8 +31,8 @@ Choices where the thesis is open:
 - V_max^abs = max_s |V(s)| over all regions; while it is 0 (nothing learned yet) QVar is
   undefined and nothing is split.
 - Clustering is 1-D KMeans on the traces' Q values (each trace's own, or its successor's
-  mean) with k = min(`split_clusters`, number of distinct values), `n_init` fixed and the seed drawn from the generator passed in (0 if none),
-  so a run is reproducible.
+  mean) with k = min(`split_clusters`, number of distinct values), `n_init` fixed and the
+  seed drawn from the generator passed in (0 if none), so a run is reproducible.
 - As for the failure heuristic, at least `min_split_visits` greedy traces and fewer than
   `max_regions` regions are required.
 """

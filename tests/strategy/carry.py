@@ -4,8 +4,9 @@ Observation (as `collect_observation`): (distance to the nearest object, that ob
 to its nearest goal, index of that goal); holding an object makes the first 0. Actions:
 0 fetch the nearest object (not holding: 4-8 s, reward 10, then holding; holding: it fails
 in 0.1 s, nothing changes), 1 and 2 two cheap bases near the objects (holding: 3-5 s,
-reward 20, then not holding; empty-handed: 3-5 s, nothing), 3 the rich base far away (holding: 25-35 s, reward 10,000, but
-it fails 30 % of the time, the object lost; empty-handed: 25-35 s, nothing). The excitation of
+reward 20, then not holding; empty-handed: 3-5 s, nothing), 3 the rich base far away
+(holding: 25-35 s, reward 10,000, but it fails 30 % of the time, the object lost;
+empty-handed: 25-35 s, nothing). The excitation of
 the drive is a constant reward rate of -0.1 per second (§8.6.1 with our drive). With
 `interference` another agent takes the object away that often during a carry (the carry fails,
 nothing held). Pure: the generator passed in is the only randomness.
