@@ -249,10 +249,10 @@ def debug(
             raise SwarmError(f"--condition: {condition!r} is not a condition of {config}; "
                              f"use one of {', '.join(names)}")
         sc = next(c.scenario for c in ex.conditions if c.name == condition)
-        seed = sc.seed if seed is None else seed
+        seed = sc.scenario.seed if seed is None else seed
     else:
         sc = _load(config, seed)
-        seed = sc.seed
+        seed = sc.scenario.seed
     unknown = [r for r in robot or [] if r not in sc.robot_ids]
     if unknown:
         raise SwarmError(f"--robot: no robot {unknown[0]!r} in the scenario; robots: "
@@ -270,7 +270,8 @@ def debug(
         table.add_row(
             rid, ", ".join(f"{b} {n}" for b, n in r["deliveries"].items()),
             f"{hit}/{later}" if later else "-", f"{r['reward']:.0f}",
-            ", ".join(f"{a} {n}" for a, n in r.get("actions_holding", {}).items()) or "-",
+            ", ".join(f"{a.removeprefix('approach_')} {n}"
+                      for a, n in r.get("actions_holding", {}).items()) or "-",
             f"{carries['n']} ({carries['failed']})" if carries else "-",
             f"{r['regions']:.0f} / {r['splits']:.0f} / {r['merges']:.0f}" if "regions" in r else "-")
     console.print(table)
@@ -481,6 +482,8 @@ def experiment_run(
     = None,
     out: Annotated[Path | None, typer.Option(
         help="Output directory (default: runs/experiments/<name>).")] = None,
+    condition: Annotated[list[str] | None, typer.Option(
+        "--condition", help="Run only this condition (repeatable); the others stay not run.")] = None,
 ) -> None:
     """Run every (condition, seed) as a lockstep fleet, then write the report. Resumable."""
     from rich.console import Console
@@ -501,9 +504,14 @@ def experiment_run(
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise SwarmError(f"--jobs: {n_jobs} is out of range; use a positive integer")
+    names = [c.name for c in exp.conditions]
+    bad = [c for c in condition or [] if c not in names]
+    if bad:
+        raise SwarmError(f"--condition: {bad[0]!r} is not a condition of {experiment}; use one of "
+                         f"{', '.join(names)}")
     out_dir = out or Path("runs") / "experiments" / exp.name
     console = Console(soft_wrap=True)
-    total = len(exp.seeds) * len(exp.conditions)
+    total = len(exp.seeds) * (len(condition) if condition else len(exp.conditions))
     failed = [0]
     with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                   TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(),
@@ -516,7 +524,7 @@ def experiment_run(
                 failed[0] += 1
             progress.update(task, advance=1, failed=failed[0])
 
-        results = runner.run_experiment(exp, out_dir, n_jobs, on_result)
+        results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition)
     ran = sum(r.status == "ok" for r in results)
     done = sum(r.status == "done" for r in results)
     console.print(f"{exp.name}: {ran} runs made now, {done} finished earlier, "

@@ -149,9 +149,26 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
     return out
 
 
+LATE_EPISODES = (26, 50)
+"""Episodes over which a run's late reward rate is taken (the second half of §8.6.1's 50)."""
+
+
+def best_after_first(eps: Sequence[Episode], best: str) -> tuple[int, int]:
+    """(deliveries to `best` after the robot's first one there, deliveries after it) of one
+    robot's episodes: whether a robot that found the best base stays with it."""
+    seq = [e.base for e in sorted(eps, key=lambda e: e.index)]
+    if best not in seq:
+        return 0, 0
+    later = seq[seq.index(best) + 1:]
+    return sum(b == best for b in later), len(later)
+
+
 def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[str],
-               sim_seconds: float) -> dict[str, float]:
-    """Scalar metrics of one run: deliveries, reward per robot-second, base shares, G(X)."""
+               sim_seconds: float, values: dict[str, float] | None = None) -> dict[str, float]:
+    """Scalar metrics of one run: deliveries, reward per robot-second, base shares, G(X); with
+    the base values also the share of the best base after each robot's first visit there
+    (the robots' mean, robots that never reached it left out) and the reward per robot-second
+    over episodes 26-50 (each robot's reward over its time in them, averaged)."""
     counts = [sum(1 for e in eps if e.base == b) for b in bases]
     total = sum(counts)
     out = {
@@ -165,6 +182,21 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
     }
     for b, c in zip(bases, counts):
         out[f"share_{b}"] = c / total if total else math.nan
+    if values:
+        best = max(values, key=values.get)
+        shares, late = [], []
+        lo, hi = LATE_EPISODES
+        for r in robots:
+            mine = [e for e in eps if e.robot == r]
+            hit, n = best_after_first(mine, best)
+            if n:
+                shares.append(hit / n)
+            window = [e for e in mine if lo <= e.index <= hi]
+            span = sum(e.duration for e in window)
+            if window and span > 0:
+                late.append(sum(e.reward for e in window) / span)
+        out["best_after_first"] = _mean(shares)
+        out["late_reward_per_s"] = _mean(late)
     return out
 
 

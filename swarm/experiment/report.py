@@ -24,6 +24,8 @@ from swarm.fleet.summary import read_jsonl
 # per-run scalar metrics compared between conditions: key, name, which metric asks for it
 SCALARS = [
     ("reward_per_s", "reward per robot-second", "reward_rate"),
+    ("late_reward_per_s", "reward per robot-second over episodes 26-50", "reward_rate"),
+    ("best_after_first", "share of the best base after a robot's first visit", "base_share"),
     ("mean_episode_time", "mean time per episode (s)", "time"),
     ("homogeneity", "goal-choice homogeneity G(X)", "homogeneity"),
     ("drops", "grasps lost per run", "failures"),
@@ -70,7 +72,7 @@ def collect(out: Path) -> dict:
                 statuses = read_jsonl(rd / "status.jsonl")
                 eps = metrics.episodes(read_jsonl(rd / "events.jsonl"), values, robots,
                                        statuses, task_start(sc, robots))
-                totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"])
+                totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"], values)
                 for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots
                     last = {st["id"]: st["extra"][key] for st in statuses
                             if key in st.get("extra", {})}
@@ -151,8 +153,9 @@ def build(out: Path) -> dict:
     all_bases = list(dict.fromkeys(b for c in conds.values() for b in c["bases"]))
     with open(out / "runs.csv", "w", newline="") as f:
         w = csv.writer(f)
-        total_keys = ["deliveries", "reward", "reward_per_s", "mean_episode_time", "homogeneity",
-                      "drops", *[f"share_{b}" for b in all_bases]]
+        total_keys = ["deliveries", "reward", "reward_per_s", "late_reward_per_s",
+                      "best_after_first", "mean_episode_time", "homogeneity", "drops",
+                      *[f"share_{b}" for b in all_bases]]
         w.writerow(["condition", "seed", "status", "sim_seconds", "wall_seconds", "rtf",
                     "late_commands", "restarts", *total_keys, "log"])
         for cond, c in conds.items():

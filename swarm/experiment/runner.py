@@ -17,7 +17,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -149,9 +149,13 @@ def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
 
 
 def run_experiment(exp: Experiment, out: Path, jobs: int,
-                   on_result: Callable[[RunResult], None] | None = None) -> list[RunResult]:
-    """Run what is not finished yet, at most `jobs` at a time; results in plan order."""
+                   on_result: Callable[[RunResult], None] | None = None,
+                   conditions: Sequence[str] | None = None) -> list[RunResult]:
+    """Run what is not finished yet, at most `jobs` at a time; results in plan order. With
+    `conditions`, only the runs of those conditions (the others stay "not run")."""
     specs = prepare(exp, out)
+    if conditions:
+        specs = [rs for rs in specs if rs.condition in set(conditions)]
     results: dict[RunSpec, RunResult] = {}
     todo = []
     for rs in specs:

@@ -159,7 +159,7 @@ class Strategy:
             ab, c = self.model.abstraction, self.model.config
             scaled = lambda ids: self.model.experience.observations(ids) / ab.scale  # noqa: E731
             groups = supported_groups(proposal.groups, scaled, c.split_depth,
-                                      max(2, c.min_split_visits // 2), c.split_alpha)
+                                      max(3, c.min_split_visits // 3), c.split_alpha)
             if len(groups) < 2:
                 self.rejected += 1
                 return False
@@ -256,7 +256,8 @@ class Strategy:
             "queue": [[s, p] for s, p in m.sweeping.queue()],
             "pending": None if self._pending is None else self._pending.tolist(),
             "counters": {"splits": m.splits, "merges": m.merges, "acts": self._acts,
-                         "explored": self._explored, "backups": m.sweeping.backups},
+                         "explored": self._explored, "backups": m.sweeping.backups,
+                         "rejected": self.rejected},
         }
 
     @classmethod
@@ -282,6 +283,7 @@ class Strategy:
         c = data["counters"]
         m.splits, m.merges, m.sweeping.backups = c["splits"], c["merges"], c["backups"]
         st._acts, st._explored = c["acts"], c["explored"]
+        st.rejected = int(c.get("rejected", 0))
         if data["pending"] is not None:
             st._pending = np.asarray(data["pending"], dtype=float)
             if m.experience.last_id is not None and m.experience.open_episode is not None:

@@ -89,3 +89,19 @@ def test_experience_and_regions_per_episode_come_from_the_status():
     m = per_index(episodes(LOG, VALUES, ["a", "b"], statuses), BASES)
     assert m["regions"][0] == 4.0 and m["experience"][0] == 50.0
     assert math.isnan(per_index(episodes(LOG, VALUES, ["a", "b"]), BASES)["regions"][0])
+
+
+def test_share_of_the_best_base_after_the_first_visit_and_the_late_reward_rate():
+    from swarm.experiment.metrics import best_after_first
+
+    log = [ev("start", 0.0)]
+    bases = ["red", "black", "red", "black", "black", "yellow"]  # a: first black at episode 2
+    log += [ev("delivered", 10.0 * (i + 1), "a", b) for i, b in enumerate(bases)]
+    log += [ev("delivered", 5.0 * (i + 1), "b", "red") for i in range(30)]  # b never finds it
+    eps = episodes(log, VALUES, ["a", "b"])
+    assert best_after_first([e for e in eps if e.robot == "a"], "black") == (2, 4)
+    assert best_after_first([e for e in eps if e.robot == "b"], "black") == (0, 0)
+    t = run_totals(eps, BASES, ["a", "b"], 150.0, VALUES)
+    assert t["best_after_first"] == pytest.approx(0.5)  # a's 2 of 4; b has no first visit
+    assert t["late_reward_per_s"] == pytest.approx(20.0 / 5.0)  # only b reached episode 26
+    assert "best_after_first" not in run_totals(eps, BASES, ["a", "b"], 150.0)
