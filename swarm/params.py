@@ -35,6 +35,10 @@ def check_field(f: dataclasses.Field, value: Any, key: str) -> None:
         if not f.metadata.get("optional"):
             raise ConfigError(f"{key}: None is not allowed; give a value")
         return
+    if isinstance(f.default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {value!r}")
+        return
     items = value if isinstance(value, tuple) else (value,)
     for v in items:
         if choices is not None:

@@ -168,6 +168,13 @@ class LearningController:
             result, self._ended = self._ended, None
         else:
             result = self.skills[self._action].step(p)
+        if result.status != RUNNING and not self._sample_due(p):
+            # §5.6: the skill ended but nothing changed yet (no move beyond theta_o, no
+            # transition reward beyond theta_r, theta_t not passed): no new sample, the robot
+            # waits with the skill's last grip
+            self._ended = result
+            self._state = f"{self.skills[self._action].name}:done"
+            return Command(tick=p.tick, motor=(0.0, 0.0), grip=result.grip, lift=result.lift)
         if result.status != RUNNING:
             o = self.observation(p)
             d = p.t - self._t0
@@ -230,6 +237,23 @@ class LearningController:
         self._action = None
         self._ended = None
         self._last_t = None
+
+    def _sample_due(self, p: Perception) -> bool:
+        """A §5.6 trigger since the action started: the observation moved more than theta_o
+        (scaled as the regions are), the transition reward exceeds theta_r, or theta_t seconds
+        passed. Choices: the motivation trigger is on the transition reward r of Eq. 5.11 (a
+        drive's excitation changes mu on every tick and would trigger after two); the check is
+        made when a skill ends, not while it runs (skills end by themselves). Off with
+        `strategy.sample_triggers = false` (every skill end is a sample, the earlier reading)."""
+        c = self.robot.strategy
+        if not c.sample_triggers:
+            return True
+        if p.t - self._t0 > c.theta_t or abs(self._r) > c.theta_r:
+            return True
+        moved = self.observation(p) - self._o0
+        if c.observation_scale is not None:
+            moved = moved / np.asarray(c.observation_scale, dtype=float)
+        return float(np.linalg.norm(moved)) > c.theta_o
 
     def _start(self, action: int, p: Perception) -> None:
         self._action = int(action)

@@ -103,6 +103,14 @@ class StrategyConfig:
     """Abstraction: recent insertions searched by brute force beside the kd-tree, at least (ours)."""
     tree_dead_fraction: float = _p(0.25, lo=0.0, hi=1.0)
     """Abstraction: rebuild the kd-tree once this fraction of its points has been deleted (ours)."""
+    sample_triggers: bool = _p(True)
+    """§5.6 at the end of a skill: a new action only once the observation moved more than
+    theta_o, a transition reward beyond theta_r came or theta_t passed; until then the robot
+    waits (swarm/robot/learning.py). False: every skill end is a sample. Without it a skill that
+    ends at once and changes nothing (fetch while holding, drive to the base it stands on) is a
+    0.1-s self-loop whose Q is 0.99 V(s), as good as the region's best action: 1,190 of 1,676
+    interactions of six ctf3 learners in 1,500 s were 0.1 s long, and 105 of 113 such failures
+    were followed by the same action (`swarm debug`)."""
     theta_o: float = _p(0.1, lo=0.0)
     """Sample frequency: trigger when the scaled observation moved farther than this (§5.6, empirical)."""
     theta_r: float = _p(0.01, lo=0.0)

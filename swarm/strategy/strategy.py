@@ -159,7 +159,7 @@ class Strategy:
             ab, c = self.model.abstraction, self.model.config
             scaled = lambda ids: self.model.experience.observations(ids) / ab.scale  # noqa: E731
             groups = supported_groups(proposal.groups, scaled, c.split_depth,
-                                      max(3, c.min_split_visits // 3), c.split_alpha)
+                                      max(2, c.min_split_visits // 2), c.split_alpha)
             if len(groups) < 2:
                 self.rejected += 1
                 return False
