@@ -46,6 +46,7 @@ def greedy_share(strategy: Strategy, observations: np.ndarray, action: int) -> f
 CASES = {"alone": {}, "imports": {"imports": True}, "interference": {"interference": 0.1}}
 
 
+@pytest.mark.timeout(900)
 @pytest.mark.parametrize("case", list(CASES))
 def test_the_rich_option_is_greedy_while_holding_in_nine_of_ten_seeds(case):
     wins, shares = 0, []
@@ -58,6 +59,7 @@ def test_the_rich_option_is_greedy_while_holding_in_nine_of_ten_seeds(case):
     assert wins >= 9
 
 
+@pytest.mark.timeout(900)
 def test_the_abstraction_tells_holding_from_not_holding():
     separated = 0
     for seed in range(10):
@@ -70,6 +72,7 @@ def test_the_abstraction_tells_holding_from_not_holding():
     assert separated >= 9
 
 
+@pytest.mark.timeout(900)
 @pytest.mark.parametrize("case", ["alone", "interference"])
 def test_the_thesis_reading_of_the_splits_fails_here(case):
     """The same SMDP with split groups as the outcomes give them (the cause, kept as config)."""
