@@ -90,13 +90,15 @@ class StrategyConfig:
     """... and the re-drawn groups must explain the proposed ones on the observations the tree
     did not see at this significance (chi-square test of independence; ours)."""
     transition_q: str = _p("trace", choices=("trace", "successor"))
-    """Transition heuristic, Eq. 5.24-5.25: the spread of Q(s, a, s') over the successor regions
-    with Eq. 5.23's mean statistics ("successor": Eq. 5.25 as printed, the default), or over the
-    greedy traces, each with its own duration and reward ("trace": §5.5.1's wording, "the values
-    for Q(s, a, s') calculated for all the greedy traces"). The printed form is blind to traces that
-    differ in reward but end in the same region, and to everything while there is one region; the
-    trace form sees both, but on the L-mazes of Fig. 5.5 it found the shortest path in 16 of 24
-    seeds against 18 of 24 (10 x 8, with split_depth 2), so it is not the default."""
+    """Transition heuristic, Eq. 5.24-5.25: the spread of Q(s, a, s') over the greedy traces,
+    each with its own duration and reward ("trace", the default: §5.5.1's wording, "the values
+    for Q(s, a, s') calculated for all the greedy traces"), or over the successor regions with
+    Eq. 5.23's mean statistics ("successor": Eq. 5.25 as printed). The printed form is blind to
+    traces that differ in reward but end in the same region (a carry paying 10,000 and an
+    empty-handed drive to the same base), and to everything while there is one region. With the
+    final split settings both forms pass the L-mazes of Fig. 5.5 (trace: 7 of 8 seeds in both
+    sizes); in an earlier setting the trace form did a little worse on the 10 x 8 maze (16 vs 18
+    of 24 seeds)."""
     kmeans_n_init: int = _p(3, lo=1, integer=True)
     """Transition heuristic: KMeans restarts (n_init), seeded from the generator passed in (ours)."""
     tree_buffer: int = _p(64, lo=1, integer=True)
