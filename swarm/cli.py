@@ -122,8 +122,13 @@ def up(
     secure: Annotated[bool, typer.Option(
         help="Secure mode: per-process credentials in RUN_DIR/secrets, authentication, default-deny "
              "ACL (as [bus.security] enabled = true).")] = False,
+    engine: Annotated[str, typer.Option(
+        help="fleet: a router, a world process and one process per robot; inproc: the same "
+             "lockstep run in this process (same seed, same events and knowledge), no bus.")]
+    = "fleet",
 ) -> None:
-    """Start the embedded router, the world and one process per robot, and supervise them."""
+    """Start the embedded router, the world and one process per robot, and supervise them
+    (or, with --engine inproc, run the same lockstep run in one process)."""
     from rich.console import Console
     from rich.live import Live
 
@@ -140,6 +145,19 @@ def up(
             raise SwarmError(f"{name}: {v} is out of range; use a positive number of seconds")
     if episodes is not None and episodes < 1:
         raise SwarmError(f"--episodes: {episodes} is out of range; use a positive integer")
+    from swarm.fleet.inproc import ENGINES
+
+    if engine not in ENGINES:
+        raise SwarmError(f"--engine: {engine!r} is not an engine; use {' or '.join(ENGINES)}")
+    if engine == "inproc":
+        for flag, given in (("--realtime", realtime), ("--wall-seconds", wall_seconds is not None),
+                            ("--listen", listen is not None), ("--secure", secure)):
+            if given:
+                raise SwarmError(f"{flag} needs the fleet engine (--engine inproc runs lockstep "
+                                 "without a bus)")
+        if sim_seconds is None and episodes is None:
+            raise SwarmError("--engine inproc needs --sim-seconds or --episodes (it has no Ctrl-C "
+                             "supervisor to stop it)")
     if listen:
         check_endpoint(listen)
     sc = _load(config, seed, realtime)
@@ -152,6 +170,32 @@ def up(
         (rd / "logs").mkdir(exist_ok=True)
     except OSError as e:
         raise SwarmError(f"--run-dir {rd}: cannot create it ({e.strerror})") from None
+    if engine == "inproc":
+        import json as _json
+
+        from swarm.fleet import inproc
+
+        if sc.world.clock != "lockstep":
+            raise SwarmError(f"{config}: world.clock = {sc.world.clock!r}; --engine inproc runs "
+                             "lockstep only")
+        import signal
+        import threading
+
+        stop = threading.Event()
+        got: list[int] = []
+
+        def on_signal(signum, _frame) -> None:
+            got.append(signum)
+            stop.set()
+
+        old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            inproc.run(sc, seed_v, sim_seconds=sim_seconds, episodes=episodes, run_dir=rd, stop=stop)
+        finally:
+            for sig, h in old.items():
+                signal.signal(sig, h)
+        _print_summary(Console(soft_wrap=True), _json.loads((rd / "summary.json").read_text()))
+        raise typer.Exit(128 + got[0] if got else 0)
     logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
@@ -484,8 +528,11 @@ def experiment_run(
         help="Output directory (default: runs/experiments/<name>).")] = None,
     condition: Annotated[list[str] | None, typer.Option(
         "--condition", help="Run only this condition (repeatable); the others stay not run.")] = None,
+    engine: Annotated[str | None, typer.Option(
+        help="inproc (one process per run) or fleet (real processes and a bus); default: the "
+             "experiment's `engine` (inproc if it names none).")] = None,
 ) -> None:
-    """Run every (condition, seed) as a lockstep fleet, then write the report. Resumable."""
+    """Run every (condition, seed) as a lockstep run, then write the report. Resumable."""
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -504,6 +551,11 @@ def experiment_run(
     n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
     if n_jobs < 1:
         raise SwarmError(f"--jobs: {n_jobs} is out of range; use a positive integer")
+    if engine is not None and engine not in ("inproc", "fleet"):
+        raise SwarmError(f"--engine: {engine!r} is not an engine; use inproc or fleet")
+    if engine == "inproc" and any(c.scenario.world.clock != "lockstep" for c in exp.conditions):
+        raise SwarmError("--engine inproc runs lockstep only; this experiment has a realtime "
+                         "condition")
     names = [c.name for c in exp.conditions]
     bad = [c for c in condition or [] if c not in names]
     if bad:
@@ -524,7 +576,7 @@ def experiment_run(
                 failed[0] += 1
             progress.update(task, advance=1, failed=failed[0])
 
-        results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition)
+        results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition, engine)
     ran = sum(r.status == "ok" for r in results)
     done = sum(r.status == "done" for r in results)
     console.print(f"{exp.name}: {ran} runs made now, {done} finished earlier, "
@@ -862,9 +914,18 @@ def bench_soak(
 @user_errors
 def bench_experiment(
     sim_seconds: Annotated[float, typer.Option(help="Simulated seconds per run.")] = 120.0,
+    learning_seconds: Annotated[float | None, typer.Option(
+        help="Simulated seconds per run of the six learning + imitating robots (default: "
+             "--sim-seconds).")] = None,
+    jobs: Annotated[int | None, typer.Option(
+        help="Learning runs at a time (default: number of cores).")] = None,
+    engine: Annotated[list[str] | None, typer.Option(
+        "--engine", help="Engine to measure (repeatable; default: fleet and inproc).")] = None,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
 ) -> None:
-    """Wall time per simulated hour (1 robot, 5-robot fleet) and the runner's overhead per run."""
+    """Wall time per simulated hour per engine (1 robot, a 5-robot fleet, six learning +
+    imitating robots with --jobs runs at a time), the runner's overhead per run and the whole
+    machine's simulated seconds per wall second."""
     import json
 
     from rich.console import Console
@@ -872,15 +933,24 @@ def bench_experiment(
 
     from swarm.experiment.bench import bench_experiment as run
 
-    if not sim_seconds > 0:
+    if not sim_seconds > 0 or (learning_seconds is not None and not learning_seconds > 0):
         raise SwarmError(f"--sim-seconds: {sim_seconds} is out of range; use a positive number")
-    rows = run(sim_seconds)
+    engines = tuple(engine or ("fleet", "inproc"))
+    bad = [e for e in engines if e not in ("fleet", "inproc")]
+    if bad:
+        raise SwarmError(f"--engine: {bad[0]!r} is not an engine; use fleet or inproc")
+    n_jobs = jobs if jobs is not None else (os.cpu_count() or 1)
+    if n_jobs < 1:
+        raise SwarmError(f"--jobs: {n_jobs} is out of range; use a positive integer")
+    rows = run(sim_seconds, engines=engines, jobs=n_jobs, learning_seconds=learning_seconds)
     t = Table(title="experiment runner")
-    for col in ("fleet", "robots", "wall s per simulated hour", "rtf", "overhead per run (s)"):
+    for col in ("fleet", "engine", "robots", "jobs", "wall s per simulated hour", "rtf",
+                "overhead per run (s)", "machine: sim s per wall s"):
         t.add_column(col, justify="right")
     for r in rows:
-        t.add_row(r["fleet"], str(r["robots"]), f"{r['wall_per_sim_hour_s']:.0f}",
-                  f"{r['rtf']:.1f}x", f"{r['overhead_s']:.2f}")
+        t.add_row(r["fleet"], r["engine"], str(r["robots"]), str(r["jobs"]),
+                  f"{r['wall_per_sim_hour_s']:.0f}", f"{r['rtf']:.1f}x", f"{r['overhead_s']:.2f}",
+                  f"{r['machine_rate']:.1f}")
     Console().print(t)
     if json_file:
         json_file.write_text(json.dumps(rows, indent=2))

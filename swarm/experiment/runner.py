@@ -1,7 +1,9 @@
-"""`swarm experiment run`: every (condition, seed) as a real lockstep fleet, J at a time.
+"""`swarm experiment run`: every (condition, seed) as a lockstep run, J at a time.
 
-Each run is `swarm up` in a process of its own (its own embedded router on a free port) writing
-to `OUT/runs/<condition>/seed-<seed>/`. A run is *finished* when its `summary.json` says
+Each run is `swarm up` in a process of its own writing to `OUT/runs/<condition>/seed-<seed>/`:
+with the experiment's `engine = "inproc"` (the default) the world and every robot in that one
+process (`swarm up --engine inproc`: the same events and knowledge as a fleet), with `"fleet"`
+a real fleet with its own embedded router on a free port. A run is *finished* when its `summary.json` says
 completed; finished runs are never run again, so an interrupted experiment resumes where it
 stopped. A run that fails keeps its directory and logs, gets a `failed.json` naming the exit
 code and the last line it printed, and is shown in the report; the next `run` of the directory
@@ -101,9 +103,13 @@ def prepare(exp: Experiment, out: Path) -> list[RunSpec]:
             for s in exp.seeds for c in exp.conditions]
 
 
-def _up_argv(exp: Experiment, rs: RunSpec) -> list[str]:
+def _up_argv(exp: Experiment, rs: RunSpec, engine: str | None = None) -> list[str]:
     argv = [sys.executable, "-m", "swarm", "up", str(rs.scenario_file), "--seed", str(rs.seed),
-            "--run-dir", str(rs.run_dir), "--quiet", "--listen", free_tcp_endpoint()]
+            "--run-dir", str(rs.run_dir), "--quiet"]
+    if (engine or exp.engine) == "inproc":
+        argv += ["--engine", "inproc"]
+    else:
+        argv += ["--listen", free_tcp_endpoint()]
     if exp.episodes is not None:
         argv += ["--episodes", str(exp.episodes), "--sim-seconds", str(exp.max_sim_seconds)]
     else:
@@ -120,8 +126,9 @@ def _set_aside(run_dir: Path) -> None:
     run_dir.rename(run_dir.with_name(f"{run_dir.name}.failed-{k}"))
 
 
-def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
-    """Run one (condition, seed) as a real fleet; record a failure instead of raising."""
+def run_one(exp: Experiment, rs: RunSpec, engine: str | None = None) -> RunResult:
+    """Run one (condition, seed) with the experiment's engine (or `engine`); record a failure
+    instead of raising."""
     _set_aside(rs.run_dir)
     rs.run_dir.mkdir(parents=True)
     # `swarm up` asks for SIGTERM when this process dies (and stops its fleet cleanly), so a
@@ -131,7 +138,7 @@ def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
     t0 = time.monotonic()
     for attempt in range(2):  # a free port can be taken between probing and binding
         with open(rs.run_dir / "up.log", "w") as log:
-            proc = subprocess.run(_up_argv(exp, rs), stdout=log, stderr=subprocess.STDOUT,
+            proc = subprocess.run(_up_argv(exp, rs, engine), stdout=log, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL, env=env)
         text = (rs.run_dir / "up.log").read_text()
         if proc.returncode == 2 and "address already in use" in text and attempt == 0:
@@ -150,9 +157,11 @@ def run_one(exp: Experiment, rs: RunSpec) -> RunResult:
 
 def run_experiment(exp: Experiment, out: Path, jobs: int,
                    on_result: Callable[[RunResult], None] | None = None,
-                   conditions: Sequence[str] | None = None) -> list[RunResult]:
+                   conditions: Sequence[str] | None = None,
+                   engine: str | None = None) -> list[RunResult]:
     """Run what is not finished yet, at most `jobs` at a time; results in plan order. With
-    `conditions`, only the runs of those conditions (the others stay "not run")."""
+    `conditions`, only the runs of those conditions (the others stay "not run"); `engine`
+    overrides the experiment's."""
     specs = prepare(exp, out)
     if conditions:
         specs = [rs for rs in specs if rs.condition in set(conditions)]
@@ -168,7 +177,7 @@ def run_experiment(exp: Experiment, out: Path, jobs: int,
     lock = threading.Lock()
 
     def work(rs: RunSpec) -> None:
-        r = run_one(exp, rs)
+        r = run_one(exp, rs, engine)
         with lock:
             results[rs] = r
             if on_result:

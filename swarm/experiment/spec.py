@@ -7,6 +7,8 @@ scenario = "../ctf3.toml"          # relative to this file
 seeds = 10                         # a count (seeds 1..N) or a list [3, 5, 8]
 sim_seconds = 600.0                # stop rule: simulated seconds per run ...
 # episodes = 10                    # ... or deliveries per robot (capped by max_sim_seconds)
+# engine = "inproc"                # how each run runs: "inproc" (default; one process, the
+#                                  # fleet's run bit for bit) or "fleet" (real processes, a bus)
 compare = ["best", "nearest"]      # the pair of conditions the report tests (a - b)
 metrics = ["time", "reward_rate", "base_share", "homogeneity", "failures"]
 plots = ["time", "reward_rate", "base_share", "homogeneity"]
@@ -41,7 +43,7 @@ PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experi
          "imitated", "skill_map", "models")
 """Plots an experiment can ask for."""
 _EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "max_sim_seconds",
-                    "compare", "metrics", "plots", "description", "max_episode_index"}
+                    "compare", "metrics", "plots", "description", "max_episode_index", "engine"}
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,9 @@ class Experiment:
     description: str = ""
     max_episode_index: int | None = None
     """Last episode index shown in plots (default: the last one most seeds reached)."""
+    engine: str = "inproc"
+    """How a run is executed: "inproc" (one process, the fleet's lockstep run with the same
+    events and knowledge: tests/integration/test_inproc.py) or "fleet" (`swarm up`'s processes)."""
 
     def condition(self, name: str) -> Condition:
         for c in self.conditions:
@@ -215,6 +220,15 @@ def load(path: str | Path) -> Experiment:
         raise ConfigError(f"{where}: [thesis.METRIC] tables must name a metric or plot of "
                           f"{', '.join(dict.fromkeys(METRICS + PLOTS))}")
     max_idx = ex.get("max_episode_index")
+    engine = ex.get("engine", "inproc")
+    if engine not in ("inproc", "fleet"):
+        raise ConfigError(f"{where}: experiment.engine: {engine!r} is not allowed; use 'inproc' or "
+                          "'fleet'")
+    if engine == "inproc":
+        realtime = [c.name for c in conditions if c.scenario.world.clock != "lockstep"]
+        if realtime:
+            raise ConfigError(f"{where}: experiment.engine = 'inproc' runs lockstep only; condition "
+                              f"{realtime[0]!r} has another world.clock (use engine = 'fleet')")
     return Experiment(
         name=ex["name"], path=p.resolve(), scenario_path=scen_path, seeds=_seeds(
             ex.get("seeds", 10), where), conditions=tuple(conditions),
@@ -224,7 +238,7 @@ def load(path: str | Path) -> Experiment:
         plots=_names(ex.get("plots", list(PLOTS[:4])), PLOTS, "plots", where),
         thesis={k: {kk: str(vv) for kk, vv in v.items()} for k, v in thesis.items()},
         description=str(ex.get("description", "")),
-        max_episode_index=int(max_idx) if max_idx is not None else None)
+        max_episode_index=int(max_idx) if max_idx is not None else None, engine=engine)
 
 
 def _flatten(table: dict, prefix: str = "") -> list[tuple[str, Any]]:

@@ -5,20 +5,37 @@ It follows the world process' lockstep loop tick for tick: perceptions of tick k
 robot, each robot's command for k applied, one control period stepped. With `roundtrip` (the
 default) every perception and command goes through the wire codec (msgpack) as on the bus, so a
 run here is the fleet's run with the same seed, and a tool can stop at any tick and look inside
-any robot (`swarm debug`). What it leaves out is what only processes have: liveliness,
-restarts, deadlines, checkpoints, the supervisor's files.
+any robot (`swarm debug`).
+
+With a `run_dir` it is `swarm up --engine inproc`: it writes what a fleet's run directory holds
+for the same seed — `config.toml`, `events.jsonl` (the world's events with the `start` and `end`
+records; only the `wall` fields differ), `status.jsonl` (each robot's status on its grid),
+`truth.jsonl`, `knowledge/<id>.json` (each robot's checkpoint on its grid and at the end),
+`arena.png` and `summary.json` — tested against `swarm up` (tests/integration/test_inproc.py).
+What it leaves out is what only processes have: liveliness, restarts, deadlines, the
+world's snapshot for a resume, the bus' latency figures.
 """
 
 from __future__ import annotations
 
+import json
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
 
+from swarm import config as cfgmod
 from swarm.bus import codec
 from swarm.config import Scenario
-from swarm.protocol import Command, Perception, WorldEvent
+from swarm.protocol import Command, Perception, RobotStatus, WorldEvent
+from swarm.robot import checkpoint
 from swarm.robot.core import Robot
 from swarm.seeding import world_rng
+
+ENGINES = ("fleet", "inproc")
+"""How a run is executed: a real fleet of processes on a bus, or this module in one process."""
 
 
 @dataclass
@@ -33,49 +50,158 @@ class InprocRun:
     """The world's `Simulation` while the run lasts (closed afterwards)."""
     commands: dict[str, Command] = field(default_factory=dict)
     """Each robot's command of the last tick."""
+    interrupted: bool = False
+    """The run was stopped before its stop rule."""
 
     def deliveries(self) -> list[WorldEvent]:
         return [e for e in self.events if e.kind == "delivered"]
 
 
+class _Files:
+    """The run directory's files, written as a fleet's supervisor and processes write them."""
+
+    def __init__(self, run_dir: Path, scenario: Scenario, seed: int) -> None:
+        from swarm.fleet.supervisor import event_record, status_record, truth_record
+
+        self.dir = run_dir
+        self.event_record, self.status_record, self.truth_record = (
+            event_record, status_record, truth_record)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "logs").mkdir(exist_ok=True)
+        resolved = cfgmod.merge(cfgmod.to_dict(scenario), {"scenario": {"seed": seed}})
+        (run_dir / "config.toml").write_text(cfgmod.dumps_toml(resolved))
+        self.events: IO[str] = open(run_dir / "events.jsonl", "a")  # noqa: SIM115 (close())
+        self.status: IO[str] = open(run_dir / "status.jsonl", "a")  # noqa: SIM115
+        self.truth: IO[str] = open(run_dir / "truth.jsonl", "a")  # noqa: SIM115
+
+    def event(self, ev: WorldEvent) -> None:
+        self.events.write(json.dumps(self.event_record(WorldEvent(
+            ev.kind, ev.tick, ev.t, ev.robot, ev.object, ev.base, time.time(), ev.detail))) + "\n")
+        self.events.flush()  # as the supervisor: a reader sees each event as it happens
+
+    def robot_status(self, st: RobotStatus) -> None:
+        self.status.write(json.dumps(self.status_record(st)) + "\n")
+
+    def close(self) -> None:
+        for f in (self.events, self.status, self.truth):
+            f.close()
+
+
 def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
         episodes: int | None = None, roundtrip: bool = True,
         on_tick: Callable[[InprocRun, dict[str, Perception]], bool | None] | None = None,
-        on_start: Callable[[Robot], None] | None = None) -> InprocRun:
+        on_start: Callable[[Robot], None] | None = None,
+        run_dir: Path | None = None, stop: threading.Event | None = None) -> InprocRun:
     """Run until `sim_seconds` or until every robot has `episodes` deliveries (as the world
     process' stop rule); `on_start(robot)` for each robot before the first tick,
-    `on_tick(run, perceptions)` after each robot has answered (True stops)."""
+    `on_tick(run, perceptions)` after each robot has answered (True stops). With `run_dir`,
+    write the run's files there (see the module's docstring). `stop` set (by a signal handler)
+    ends the run after the current tick; its summary then says interrupted."""
     from world.sim import Simulation  # pybullet only behind world/
 
     if sim_seconds is None and episodes is None:
         raise ValueError("give sim_seconds or episodes")
     out = InprocRun(robots={})
-    with Simulation(scenario, world_rng(seed, len(scenario.robots))) as sim:
-        out.robots = {rid: Robot(scenario, rid, seed) for rid in sim.robot_ids}
-        out.sim = sim
-        for robot in out.robots.values():
-            if on_start is not None:
-                on_start(robot)
-        delivered = dict.fromkeys(sim.robot_ids, 0)
-        while True:
-            if sim_seconds is not None and sim.t >= sim_seconds - 1e-9:
-                break
-            if episodes is not None and all(n >= episodes for n in delivered.values()):
-                break
-            percs = sim.perceptions()
-            for rid, p in percs.items():
-                if roundtrip:
-                    p = codec.decode(codec.encode(p), Perception)
-                cmd = out.robots[rid].step(p)
-                if roundtrip:
-                    cmd = codec.decode(codec.encode(cmd), Command)
-                sim.apply(rid, cmd)
-                out.commands[rid] = cmd
-            for ev in sim.step():
-                out.events.append(ev)
-                if ev.kind == "delivered" and ev.robot in delivered:
-                    delivered[ev.robot] += 1
-            out.ticks, out.sim_seconds = sim.tick, sim.t
-            if on_tick is not None and on_tick(out, percs):
-                break
+    files = _Files(Path(run_dir), scenario, seed) if run_dir is not None else None
+    ckpt = {rid: checkpoint.path_for(run_dir, rid) for rid in scenario.robot_ids} if files else {}
+    truth_every = scenario.world.truth_every
+    wall0 = time.monotonic()
+    try:
+        with Simulation(scenario, world_rng(seed, len(scenario.robots))) as sim:
+            out.robots = {rid: Robot(scenario, rid, seed) for rid in sim.robot_ids}
+            out.sim = sim
+            for robot in out.robots.values():
+                if on_start is not None:
+                    on_start(robot)
+            if files:
+                files.event(WorldEvent("start", 0, 0.0,
+                                       detail={"robots": float(len(sim.robot_ids))}))
+            delivered = dict.fromkeys(sim.robot_ids, 0)
+            while True:
+                if stop is not None and stop.is_set():
+                    out.interrupted = True
+                    break
+                if sim_seconds is not None and sim.t >= sim_seconds - 1e-9:
+                    break
+                if episodes is not None and all(n >= episodes for n in delivered.values()):
+                    break
+                percs = sim.perceptions()
+                for rid, p in percs.items():
+                    if roundtrip:
+                        p = codec.decode(codec.encode(p), Perception)
+                    robot = out.robots[rid]
+                    step = robot.step(p)
+                    cmd = step.command
+                    if files:
+                        if step.checkpoint:
+                            checkpoint.save_knowledge(robot, ckpt[rid])
+                        if step.status is not None:
+                            files.robot_status(step.status)
+                    if roundtrip:
+                        cmd = codec.decode(codec.encode(cmd), Command)
+                    sim.apply(rid, cmd)
+                    out.commands[rid] = cmd
+                for ev in sim.step():
+                    out.events.append(ev)
+                    if files:
+                        files.event(ev)
+                    if ev.kind == "delivered" and ev.robot in delivered:
+                        delivered[ev.robot] += 1
+                if files and sim.tick % truth_every == 0:
+                    files.truth.write(json.dumps(files.truth_record(sim.truth())) + "\n")
+                out.ticks, out.sim_seconds = sim.tick, sim.t
+                if on_tick is not None and on_tick(out, percs):
+                    break
+            if files:
+                for rid, robot in out.robots.items():
+                    checkpoint.save_knowledge(robot, ckpt[rid])
+                try:
+                    sim.render_png(files.dir / "arena.png")
+                except Exception:  # noqa: BLE001 (a picture must not fail the run)
+                    pass
+                counters = {"ticks": float(sim.tick), "sim_seconds": sim.t, "late": 0.0,
+                            "dropped": 0.0, "unknown_cmds": 0.0, "duplicate_cmds": 0.0,
+                            "future_cmds": 0.0,
+                            "deliveries": float(sum(delivered.values()))}
+                if not out.interrupted:  # as the fleet: no `end` when it was stopped
+                    end = WorldEvent("end", sim.tick, sim.t, detail=counters)
+                    files.event(end)
+                    out.events.append(end)
+                _write_summary(files.dir, scenario, seed, out, time.monotonic() - wall0)
+    finally:
+        if files:
+            files.close()
     return out
+
+
+def _write_summary(rd: Path, scenario: Scenario, seed: int, out: InprocRun, wall: float) -> None:
+    """summary.json with the fields a fleet's has (swarm/fleet/summary.py); the process-only
+    ones are empty."""
+    per_base = {b.id: 0 for b in scenario.world.bases}
+    for e in out.deliveries():
+        per_base[e.base] = per_base.get(e.base, 0) + 1
+    ids = list(out.robots)
+    summary = {
+        "scenario": scenario.scenario.name, "seed": seed, "clock": scenario.world.clock,
+        "engine": "inproc", "completed": not out.interrupted, "interrupted": out.interrupted,
+        "failures": [],
+        "ticks": int(out.ticks), "sim_seconds": round(out.sim_seconds, 6),
+        "wall_seconds": round(wall, 3),
+        "rtf": round(out.sim_seconds / wall, 3) if wall > 0 else 0.0,
+        "deliveries": {"total": sum(per_base.values()),
+                       "per_robot": {r: out.robots[r].deliveries for r in ids},
+                       "per_base": per_base},
+        "late_commands": {"total": 0, "per_robot": dict.fromkeys(ids, 0)},
+        "dropped_messages": {"world": 0, "unknown_robot_cmds": 0, "future_tick_cmds": 0,
+                             "duplicate_cmds": 0, "robots": dict.fromkeys(ids, 0)},
+        "restarts": dict.fromkeys(ids, 0), "router_restarts": 0, "hangs": dict.fromkeys(ids, 0),
+        "latency_ms": {}, "world_restarts": 0, "exit_codes": {}, "router": None,
+        "files": {"config": str(rd / "config.toml"), "events": str(rd / "events.jsonl"),
+                  "status": str(rd / "status.jsonl"), "truth": str(rd / "truth.jsonl"),
+                  "summary": str(rd / "summary.json"),
+                  **({"arena": str(rd / "arena.png")} if (rd / "arena.png").exists() else {}),
+                  "logs": str(rd / "logs")},
+    }
+    tmp = rd / "summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    tmp.replace(rd / "summary.json")

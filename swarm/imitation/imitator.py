@@ -241,6 +241,14 @@ class Imitator:
                              "per_demonstrator": dict(c.per_demonstrator)},
                 "log": list(self.log)}
 
+    def restore(self, data: dict) -> None:
+        """Continue from `to_dict()`: the counters and the recognition log (the windows of the
+        robots being watched start afresh)."""
+        c = dict(data["counters"])
+        c["per_demonstrator"] = {str(k): int(v) for k, v in c.get("per_demonstrator", {}).items()}
+        self.counters = Counters(**c)
+        self.log = deque(data.get("log", []), maxlen=LOG_SIZE)
+
     def status(self) -> dict[str, float]:
         c = self.counters
         return {"imitation_attempts": float(c.attempts), "imitation_traces": float(c.traces),

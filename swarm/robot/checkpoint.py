@@ -19,12 +19,18 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from swarm.errors import SwarmError
+
+if TYPE_CHECKING:
+    from swarm.robot.core import Robot
+
+log = logging.getLogger(__name__)
 
 FORMAT = "swarm.robot.knowledge"
 VERSION = 2
@@ -128,3 +134,18 @@ def load(path: Path, robot_id: str) -> Loaded | None:
     except CheckpointError as e:
         raise CheckpointError(f"{newest_error or f'{path} is missing'}; the previous one too: {e}") from None
     return Loaded(data, previous(path), newest_error or f"{path} is missing")
+
+
+def save_knowledge(robot: Robot, path: Path | None) -> None:
+    """Write the robot's checkpoint (after its last step) to `path`; a failed write is logged
+    and counted in the robot's status, the previous checkpoint is kept."""
+    p = robot.last_perception
+    if path is None or p is None:
+        return
+    k = robot.knowledge()
+    try:
+        save(path, robot.id, p.tick, p.t, k["controller"], k["motivation"])
+    except CheckpointWriteError as e:
+        robot.checkpoint_failures += 1
+        log.error("robot %s: %s; the previous checkpoint is kept (%d failed writes)",
+                  robot.id, e, robot.checkpoint_failures)

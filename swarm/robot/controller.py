@@ -36,6 +36,14 @@ class Controller(Protocol):
         """Numbers for RobotStatus.extra (regions, experience size, ... once layers exist)."""
         ...
 
+    def knowledge(self) -> dict | None:
+        """Everything learned, as plain JSON data for the robot's checkpoint (None: nothing)."""
+        ...
+
+    def restore(self, data: dict) -> None:
+        """Continue from what `knowledge()` returned: everything it saved comes back."""
+        ...
+
 
 def make_controller(scenario: Scenario, robot: RobotConfig,
                     rng: np.random.Generator) -> Controller:

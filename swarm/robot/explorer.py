@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from swarm.affordance.observer import AffordanceObserver
+from swarm.affordance.table import AffordanceTable
 from swarm.config import RobotConfig, Scenario
 from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception, SeenObject
@@ -80,6 +81,12 @@ class ExplorerController:
                     "friction": o.friction} for o in self.observer.objects.values()]
         return {"affordances": self.observer.table.to_dict(), "explored": dict(self._done),
                 "objects": sorted(objects, key=lambda o: o["id"])}
+
+    def restore(self, data: dict) -> None:
+        """Continue from `knowledge()`: the affordance table and the tests done per object (the
+        objects' properties are seen again; they are in the knowledge for the reports)."""
+        self.observer.table = AffordanceTable.from_dict(data["affordances"])
+        self._done = {int(k): int(v) for k, v in data["explored"].items()}
 
     def _to(self, phase: str, ticks: int = 0) -> None:
         self._phase, self._timer = phase, ticks

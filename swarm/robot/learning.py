@@ -232,8 +232,14 @@ class LearningController:
         if self.learned is not None and "skill_layer" in data:
             self.learned.restore(data["skill_layer"])
             self.skills = self.learned.actions()
+        if self.imitator is not None and "imitation" in data:
+            self.imitator.restore(data["imitation"])
         if self.affordances is not None and "affordances" in data:
             self.affordances.table = AffordanceTable.from_dict(data["affordances"])
+        if self.affordances is not None and "demonstrator" in data:
+            self.chooser.imitatee = data["demonstrator"]["imitatee"]
+            self.chooser.distances = {str(k): float(v)
+                                      for k, v in data["demonstrator"]["distances"].items()}
         self._action = None
         self._ended = None
         self._last_t = None

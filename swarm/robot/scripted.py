@@ -82,6 +82,13 @@ class ScriptedController:
     def status_extra(self) -> dict[str, float]:
         return {}
 
+    def knowledge(self) -> None:
+        """A scripted robot learns nothing."""
+        return None
+
+    def restore(self, data: dict | None) -> None:
+        """Nothing to bring back."""
+
     # --------------------------------------------------------------------- skills
 
     def _in_jaws(self, o: SeenObject) -> bool:

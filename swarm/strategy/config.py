@@ -31,6 +31,10 @@ class StrategyConfig:
 
     beta: float = _p(0.1, lo=1e-9, hi=100.0)
     """Continuous discount beta of the SMDP, reward after t seconds weighs e^{-beta t} (§5.1.2, §7.2)."""
+    reward_estimate: str = _p("sample", choices=("sample", "factored"))
+    """R-hat(s, a) of Eq. 5.15: the mean of the transitions' own discounted rewards ("sample",
+    the expectation of Eq. 5.14 without assuming duration and reward independent), or Eq. 5.20's
+    mean discount times mean reward ("factored", as printed). See smdp.py."""
     horizon: int | None = _p(None, lo=2, integer=True, optional=True)
     """Experience horizon theta_M in interactions, None = unbounded (§5.5.5, §7.2; §8.6.1: 2,000)."""
     observation_scale: tuple[float, ...] | None = _p(None, lo=1e-12, optional=True)
@@ -89,6 +93,9 @@ class StrategyConfig:
     split_alpha: float = _p(1e-3, lo=0.0, hi=1.0)
     """... and the re-drawn groups must explain the proposed ones on the observations the tree
     did not see at this significance (chi-square test of independence; ours)."""
+    split_actions: str = _p("executed", choices=("executed", "greedy"))
+    """Failure heuristic (Eq. 5.27) on pi(s) and also on the action just executed ("executed",
+    ours), or on pi(s) alone ("greedy", the thesis); see failure_heuristic.py."""
     transition_q: str = _p("trace", choices=("trace", "successor"))
     """Transition heuristic, Eq. 5.24-5.25: the spread of Q(s, a, s') over the greedy traces,
     each with its own duration and reward ("trace", the default: §5.5.1's wording, "the values

@@ -37,7 +37,7 @@ class RegionModel:
         self.experience = Experience(obs_dim, config.horizon)
         self.abstraction = Abstraction(obs_dim, config.observation_scale, config.tree_buffer,
                                        config.tree_dead_fraction)
-        self.smdp = SmdpModel(config.beta)
+        self.smdp = SmdpModel(config.beta, config.reward_estimate)
         self.sweeping = PrioritizedSweeping(self.smdp, n_actions, config.initial_q,
                                             config.sweep_tolerance, config.tie_tolerance)
         self.splits = 0

@@ -9,9 +9,25 @@ transitions; per (s, a) the totals n(s, a) and failures. From them:
   keep the sum so that a transition leaving the horizon (§5.5.5) is removed exactly
   (`gamma_running_average` is Eq. 5.19 itself, for the record and the tests),
 - lambda(s, a, s') = (1 - gamma)/beta, Eq. 5.18,
-- R-hat(s, a) by Eq. 5.20 (equal to Eq. 5.17 with r and rho the per-transition means),
+- R-hat(s, a), the expected discounted reward of one transition (see below),
 - Q(s, a) = R-hat(s, a) + sum_s' P(s'|s, a) gamma(s, a, s') V(s'), the inner term of Eq. 5.15,
-- Q(s, a, s') = gamma (r + V(s')) + lambda rho, Eq. 5.23, with sum_s' P Q(s, a, s') = Q(s, a).
+- Q(s, a, s') = R-hat(s, a, s') + gamma V(s'), Eq. 5.23, with sum_s' P Q(s, a, s') = Q(s, a).
+
+R-hat (`reward_estimate`). Eq. 5.14 defines the value by the expectation of each transition's
+own discounted reward, e^{-beta t} r + integral of e^{-beta t} rho. Eq. 5.17/5.20 (Kochenderfer's
+estimator) factor it per successor into the mean discount times the mean reward,
+gamma-hat(s, a, s') (sigma_r - sigma_rho / beta) + sigma_rho / beta. The two agree when a
+transition's duration and its reward are independent given (s, a, s'); they are not while a
+region still mixes states the heuristics have not told apart: in one region holding an object
+and not, "approach the black base" is a 30-s carry that pays 10,000 or a 2-s failure at the base
+that pays nothing, both back into the same region, and the factored form pays the carry's reward
+at the failure's discount. Measured (ch8 alone, seed 2, robot r2 after 1,200 s, one region):
+R-hat = 1,107 factored against 140 as the mean of the transitions' own discounted rewards, so
+V = 1,989 against 251; the inflated V_max hid the spread of the greedy traces from the transition
+heuristic (QVar 0.14 < theta_TV = 0.2 against 0.95) and the region was never split. By default
+("sample") R-hat is the mean of the transitions' own e^{-beta d} r + (1 - e^{-beta d}) rho / beta
+(per successor for Eq. 5.23): the same quantity as Eq. 5.14, estimated without the independence
+assumption; "factored" is Eq. 5.20 as printed.
 
 Note P(s'|s,a) gamma-hat(s,a,s') = sum(e^{-beta d}) / n(s, a), so a backup needs no division per
 successor. Predecessors (s, a) of every s' are tracked for prioritized sweeping.
@@ -28,8 +44,10 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 
-# fields of a transition statistic
-N, GSUM, SR, SRHO, NFAIL = range(5)
+# fields of a transition statistic: count, sum of e^{-beta d}, sums of r and rho, failures, and
+# the sum of the transitions' own discounted rewards e^{-beta d} r + (1 - e^{-beta d}) rho / beta
+N, GSUM, SR, SRHO, NFAIL, SDR = range(6)
+REWARD_ESTIMATES = ("sample", "factored")
 
 
 def gamma_running_average(gamma: float, n: int, duration: float, beta: float) -> float:
@@ -40,8 +58,11 @@ def gamma_running_average(gamma: float, n: int, duration: float, beta: float) ->
 class SmdpModel:
     """Counts and sums per (s, a, s') with the estimators of Eq. 5.17-5.20."""
 
-    def __init__(self, beta: float) -> None:
+    def __init__(self, beta: float, reward_estimate: str = "sample") -> None:
+        if reward_estimate not in REWARD_ESTIMATES:
+            raise ValueError(f"reward_estimate {reward_estimate!r}: use one of {REWARD_ESTIMATES}")
         self.beta = float(beta)
+        self.sampled = reward_estimate == "sample"
         self._out: dict[tuple[int, int], dict[int, list[float]]] = {}
         self._sa: dict[tuple[int, int], list[int]] = {}  # (s, a) -> [n, failures]
         self._pred: dict[int, set[tuple[int, int]]] = {}
@@ -53,13 +74,19 @@ class SmdpModel:
     def add(self, s: int, a: int, s2: int, duration: float, reward: float, reward_rate: float,
             failed: bool) -> None:
         """Count one transition s --a--> s' that took `duration` and earned (r, rho)."""
-        self._add(s, a, s2, 1, float(np.exp(-self.beta * duration)), reward, reward_rate, int(failed))
+        g = float(np.exp(-self.beta * duration))
+        self._add(s, a, s2, 1, g, reward, reward_rate, int(failed), self._discounted(g, reward, reward_rate))
 
     def remove(self, s: int, a: int, s2: int, duration: float, reward: float, reward_rate: float,
                failed: bool) -> None:
         """Forget one transition counted by `add` (horizon, §5.5.5)."""
-        self._add(s, a, s2, -1, -float(np.exp(-self.beta * duration)), -reward, -reward_rate,
-                  -int(failed))
+        g = float(np.exp(-self.beta * duration))
+        self._add(s, a, s2, -1, -g, -reward, -reward_rate, -int(failed),
+                  -self._discounted(g, reward, reward_rate))
+
+    def _discounted(self, g, reward, reward_rate):
+        """A transition's own discounted reward, e^{-beta d} r + (1 - e^{-beta d}) rho / beta."""
+        return g * reward + (1.0 - g) * reward_rate / self.beta
 
     def add_many(self, s: np.ndarray, a: np.ndarray, s2: np.ndarray, durations: np.ndarray,
                  rewards: np.ndarray, reward_rates: np.ndarray, failures: np.ndarray) -> None:
@@ -71,15 +98,21 @@ class SmdpModel:
         inv = inv.reshape(-1)
         m = len(uniq)
         cnt = np.bincount(inv, minlength=m)
-        gs = np.bincount(inv, np.exp(-self.beta * np.asarray(durations, dtype=float)), m)
-        sr = np.bincount(inv, np.asarray(rewards, dtype=float), m)
-        srho = np.bincount(inv, np.asarray(reward_rates, dtype=float), m)
+        g_each = np.exp(-self.beta * np.asarray(durations, dtype=float))
+        r_each = np.asarray(rewards, dtype=float)
+        rho_each = np.asarray(reward_rates, dtype=float)
+        gs = np.bincount(inv, g_each, m)
+        sr = np.bincount(inv, r_each, m)
+        srho = np.bincount(inv, rho_each, m)
         nf = np.bincount(inv, np.asarray(failures, dtype=float), m)
-        for (si, ai, s2i), c, g, r, rho, f in zip(uniq.tolist(), cnt.tolist(), gs.tolist(),
-                                                   sr.tolist(), srho.tolist(), nf.tolist()):
-            self._add(si, ai, s2i, c, g, r, rho, int(round(f)))
+        sdr = np.bincount(inv, self._discounted(g_each, r_each, rho_each), m)
+        for (si, ai, s2i), c, g, r, rho, f, dr in zip(uniq.tolist(), cnt.tolist(), gs.tolist(),
+                                                       sr.tolist(), srho.tolist(), nf.tolist(),
+                                                       sdr.tolist()):
+            self._add(si, ai, s2i, c, g, r, rho, int(round(f)), dr)
 
-    def _add(self, s: int, a: int, s2: int, n: int, g: float, r: float, rho: float, f: int) -> None:
+    def _add(self, s: int, a: int, s2: int, n: int, g: float, r: float, rho: float, f: int,
+             dr: float) -> None:
         key = (s, a)
         succ = self._out.get(key)
         if succ is None:
@@ -88,13 +121,14 @@ class SmdpModel:
             self._actions.setdefault(s, set()).add(a)
         st = succ.get(s2)
         if st is None:
-            st = succ[s2] = [0, 0.0, 0.0, 0.0, 0]
+            st = succ[s2] = [0, 0.0, 0.0, 0.0, 0, 0.0]
             self._pred.setdefault(s2, set()).add(key)
         st[N] += n
         st[GSUM] += g
         st[SR] += r
         st[SRHO] += rho
         st[NFAIL] += f
+        st[SDR] += dr
         sa = self._sa[key]
         sa[0] += n
         sa[1] += f
@@ -214,7 +248,10 @@ class SmdpModel:
         return sa[1] / sa[0] if sa else 0.0
 
     def reward_hat(self, s: int, a: int) -> float:
-        """Estimated reward R-hat(s, a), Eq. 5.20."""
+        """Estimated reward R-hat(s, a): the mean discounted reward of the transitions, or Eq.
+        5.20 (`reward_estimate = "factored"`)."""
+        if self.sampled:
+            return sum(st[SDR] for st in self._out[(s, a)].values()) / self._sa[(s, a)][0]
         b = self.beta
         total = 0.0
         for st in self._out[(s, a)].values():
@@ -232,6 +269,9 @@ class SmdpModel:
 
     def q_value(self, s: int, a: int, values: Mapping[int, float], default: float = 0.0) -> float:
         """Q(s, a) = R-hat(s, a) + sum_s' P(s'|s, a) gamma(s, a, s') V(s') (Eq. 5.15, 5.20)."""
+        if self.sampled:
+            return sum(st[SDR] + st[GSUM] * values.get(s2, default)
+                       for s2, st in self._out[(s, a)].items()) / self._sa[(s, a)][0]
         b = self.beta
         total = 0.0
         for s2, st in self._out[(s, a)].items():
@@ -241,7 +281,11 @@ class SmdpModel:
 
     def q_transition(self, s: int, a: int, s2: int, values: Mapping[int, float],
                      default: float = 0.0) -> float:
-        """Q(s, a, s') = gamma (r + V(s')) + lambda rho, Eq. 5.23."""
+        """Q(s, a, s') = R-hat(s, a, s') + gamma V(s') (Eq. 5.23: gamma (r + V(s')) + lambda rho
+        when factored)."""
+        if self.sampled:
+            st = self._out[(s, a)][s2]
+            return (st[SDR] + st[GSUM] * values.get(s2, default)) / st[N]
         r, rho = self.mean_reward(s, a, s2)
         g = self.gamma_hat(s, a, s2)
         return g * (r + values.get(s2, default)) + (1.0 - g) / self.beta * rho

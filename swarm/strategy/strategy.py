@@ -39,6 +39,7 @@ from swarm.strategy.config import StrategyConfig, StrategyError
 from swarm.strategy.connected import split_groups, supported_groups
 from swarm.strategy.experience import Experience
 from swarm.strategy.exploration import choose_action, decayed_epsilon, greedy_probability
+from swarm.strategy.failure_heuristic import FailureHeuristic
 from swarm.strategy.heuristics import Heuristic, Merge, Proposal, Split, make_heuristics
 from swarm.strategy.model import RegionModel
 
@@ -63,6 +64,8 @@ class Strategy:
         self.model = RegionModel(obs_dim, n_actions, self.config)
         self.heuristics: list[Heuristic] = (make_heuristics(self.config) if heuristics is None
                                             else list(heuristics))
+        self._failure = next((h for h in self.heuristics if isinstance(h, FailureHeuristic)), None)
+        """The failure heuristic, also asked about the executed action (`split_actions`)."""
         self._pending: np.ndarray | None = None  # the robot's last own observation
         self._cache: tuple[np.ndarray, int] | None = None  # (observation, region) for act()
         self._acts = 0
@@ -110,7 +113,7 @@ class Strategy:
             if self.model.experience.open_episode is None:  # an import closed our episode
                 self.model.start(self._pending)
             s, _ = self.model.record(a, d, r, rho, bool(failed), o)
-            self._adapt(s, rng)
+            self._adapt(s, rng, a)
         self.model.sweep()
         self._pending = o
         region = self.model.abstraction.region_of(self.model.experience.last_id)
@@ -146,13 +149,22 @@ class Strategy:
         self.model.sweep()
         self._cache = None
 
-    def _adapt(self, region: int, rng: np.random.Generator | None) -> None:
+    def _adapt(self, region: int, rng: np.random.Generator | None,
+               executed: int | None = None) -> None:
+        """At most one change of `region`: the heuristics in order on its greedy action, then
+        (`split_actions = "executed"`) the failure heuristic on the action just executed."""
         if not self.model.abstraction.has_region(region):
             return
         for h in self.heuristics:
             proposal = h.propose(self.model, region, rng)
             if proposal is not None and self._apply(proposal):
                 return
+        if (executed is None or self.config.split_actions != "executed" or self._failure is None
+                or executed == self.model.sweeping.greedy(region)):
+            return
+        proposal = self._failure.for_action(self.model, region, executed)
+        if proposal is not None:
+            self._apply(proposal)
 
     def _apply(self, proposal: Proposal) -> bool:
         if isinstance(proposal, Split):

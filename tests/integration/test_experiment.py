@@ -71,9 +71,11 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def test_a_killed_runner_leaves_no_fleet_running(tmp_path):
+@pytest.mark.parametrize("engine", ["fleet", "inproc"])
+def test_a_killed_runner_leaves_no_fleet_running(tmp_path, engine):
     """SIGKILL of `swarm experiment run` mid-run: its `swarm up` gets SIGTERM from the kernel
-    (PR_SET_PDEATHSIG), stops its fleet, and nothing of the run is left running."""
+    (PR_SET_PDEATHSIG), stops its fleet (or its in-process run), writes its summary, and nothing
+    of the run is left running."""
     exp = tmp_path / "long.toml"
     exp.write_text(f"""
 [experiment]
@@ -82,6 +84,7 @@ scenario = "{CONFIGS / 'ctf1.toml'}"
 seeds = 1
 episodes = 100000
 max_sim_seconds = 100000.0
+engine = "{engine}"
 [conditions.only]
 """)
     out = tmp_path / "out"
@@ -97,13 +100,13 @@ max_sim_seconds = 100000.0
             assert time.monotonic() < deadline, "the run did not start"
             time.sleep(0.1)
         ups = {f"up-{p}": p for p in _children(proc.pid)}
-        fleet = pids(run)
+        fleet = pids(run) if engine == "fleet" else {}
         proc.kill()
         proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert len(ups) == 1 and set(fleet) == {"router", "world", "r1"}
+    assert len(ups) == 1 and set(fleet) == ({"router", "world", "r1"} if engine == "fleet" else set())
     alive = wait_gone({**ups, **fleet}, 30)
     assert not alive, f"left running: {alive}"
     s = json.loads((run / "summary.json").read_text())  # `swarm up` stopped cleanly

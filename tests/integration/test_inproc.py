@@ -1,6 +1,7 @@
-"""The in-process run (`swarm.fleet.inproc`, what `swarm debug` replays) is the fleet's run: the
-same scenario and seed give the same world events, tick for tick, as `swarm up` with a router,
-a world process and one process per learning robot."""
+"""The in-process engine is the fleet's run: `swarm up --engine inproc` and `swarm up` (a router,
+a world process and one process per robot) give, for the same scenario and seed, the same
+`events.jsonl` (wall fields aside), the same knowledge checkpoints and the same statuses; and
+`swarm.fleet.inproc.run` (what `swarm debug` replays) sees the same run."""
 
 from __future__ import annotations
 
@@ -11,31 +12,78 @@ import pytest
 
 from swarm import config as cfgmod
 from swarm.fleet import inproc
-from tests.integration.conftest import CONFIGS, events, swarm
+from tests.integration.conftest import CONFIGS, events, summary, swarm, without_wall
 
 pytestmark = pytest.mark.integration
 
-KINDS = ("picked", "dropped", "delivered", "respawned")
+
+def _status(rd) -> dict:
+    out = {}
+    for line in (rd / "status.jsonl").read_text().splitlines():
+        st = json.loads(line)
+        out[(st["id"], st["tick"])] = st
+    return out
 
 
-def test_inproc_gives_the_fleets_events_and_knowledge(tmp_path):
+def _knowledge(rd) -> dict:
+    return {p.name: json.loads(p.read_text()) for p in sorted((rd / "knowledge").glob("*.json"))}
+
+
+def _both(tmp_path, config, seconds: float) -> tuple:
+    fleet, mine = tmp_path / "fleet", tmp_path / "inproc"
+    r = swarm("up", str(config), "--seed", "4", "--sim-seconds", str(seconds), "--run-dir",
+              str(fleet), "--quiet", timeout=400)
+    assert r.returncode == 0, r.stdout + r.stderr
+    r = swarm("up", str(config), "--seed", "4", "--sim-seconds", str(seconds), "--run-dir",
+              str(mine), "--engine", "inproc", timeout=400)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "run completed" in r.stdout
+    return fleet, mine
+
+
+def _same_run(fleet, mine) -> None:
+    a, b = without_wall(events(fleet)), without_wall(events(mine))
+    assert a == b
+    assert {e["kind"] for e in a} >= {"start", "end", "picked", "delivered"}
+    assert _knowledge(fleet) == _knowledge(mine)
+    # statuses are telemetry (lossy on the bus): every one the fleet wrote is the engine's
+    sf, sm = _status(fleet), _status(mine)
+    assert len(sf) > 10 and set(sf) <= set(sm)
+    assert all(sf[k] == sm[k] for k in sf)
+    s1, s2 = summary(fleet), summary(mine)
+    for key in ("completed", "ticks", "sim_seconds", "deliveries", "seed"):
+        assert s1[key] == s2[key], key
+    assert s2["engine"] == "inproc" and (mine / "config.toml").read_text() == (
+        fleet / "config.toml").read_text()
+
+
+def test_scripted_ctf3_inproc_equals_the_fleet(tmp_path):
+    fleet, mine = _both(tmp_path, CONFIGS / "ctf3.toml", 300.0)
+    _same_run(fleet, mine)
+
+
+def test_learning_and_imitating_ctf3_inproc_equals_the_fleet(tmp_path):
+    learner = {"controller": "learning", "skills": "scripted", "imitation": True}
     data = cfgmod.merge(
         tomllib.loads((CONFIGS / "ctf3.toml").read_text()),
-        {"robots": [{"id": "r", "count": 2, "controller": "learning"},
-                    {"id": "b", "count": 1, "target_base": "best"}]})
-    path = tmp_path / "mixed.toml"
+        {"robots": [{"id": "r", "count": 4, **learner}, {"id": "b", "count": 2, **learner}]})
+    path = tmp_path / "learning.toml"
     path.write_text(cfgmod.dumps_toml(data))
-    rd = tmp_path / "run"
-    r = swarm("up", str(path), "--seed", "4", "--sim-seconds", "120", "--run-dir", str(rd), "--quiet")
-    assert r.returncode == 0, r.stdout + r.stderr
-    fleet = [(e["kind"], e["tick"], e["robot"], e["object"], e["base"])
-             for e in events(rd) if e["kind"] in KINDS]
-    run = inproc.run(cfgmod.load(path), 4, sim_seconds=120.0)
-    mine = [(e.kind, e.tick, e.robot, e.object, e.base) for e in run.events if e.kind in KINDS]
-    assert len(fleet) > 5
-    assert mine == fleet
-    for rid in ("r1", "r2"):
-        saved = json.loads((rd / "knowledge" / f"{rid}.json").read_text())
-        strategy = run.robots[rid].controller.strategies[0]
-        st = saved["controller"]["strategies"][0]
-        assert len(st["labels"]) == len(strategy.model.experience.ids())
+    fleet, mine = _both(tmp_path, path, 300.0)
+    _same_run(fleet, mine)
+    k = _knowledge(mine)["r1.json"]["controller"]
+    assert k["strategies"][0]["labels"] and "imitation" in k
+    # the library call (what `swarm debug` runs) is the same run
+    run = inproc.run(cfgmod.load(path), 4, sim_seconds=300.0)
+    kinds = ("picked", "dropped", "delivered", "respawned")
+    assert [(e.kind, e.tick, e.robot, e.object, e.base) for e in run.events if e.kind in kinds] == [
+        (e["kind"], e["tick"], e["robot"], e["object"], e["base"])
+        for e in events(fleet) if e["kind"] in kinds]
+
+
+def test_inproc_refuses_what_needs_a_fleet(tmp_path):
+    r = swarm("up", str(CONFIGS / "ctf3.toml"), "--engine", "inproc", "--realtime",
+              "--sim-seconds", "5", "--run-dir", str(tmp_path / "a"))
+    assert r.returncode != 0 and "--realtime needs the fleet engine" in r.stderr
+    r = swarm("up", str(CONFIGS / "ctf3.toml"), "--engine", "warp", "--run-dir", str(tmp_path / "b"))
+    assert r.returncode != 0 and "--engine: 'warp' is not an engine" in r.stderr

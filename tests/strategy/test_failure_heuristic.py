@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from swarm.strategy import Strategy
 from swarm.strategy.config import StrategyConfig
 from swarm.strategy.failure_heuristic import FailureHeuristic
 from swarm.strategy.heuristics import Split
@@ -43,3 +44,31 @@ def test_homogeneous_or_rare_evidence_does_not_split():
     strict = FailureHeuristic(StrategyConfig(theta_f=0.4))
     assert strict.propose(_wall_model(wall=8.5), 0, None) is None  # f = 0.17 < theta_f = 0.4
     assert h.propose(_wall_model(wall=8.5), 0, None) is not None  # ... but > 0.01
+
+
+def _mixed_region(split_actions: str) -> Strategy:
+    """One region that mixes holding (o[0] = 0) and not: action 1 (the greedy one, well paid)
+    is only ever tried empty-handed, action 0 ("fetch") fails exactly when holding."""
+    rng = np.random.default_rng(5)
+    st = Strategy(2, 2, StrategyConfig(split_actions=split_actions, heuristics=("failure",)))
+    o = np.array([1.0, 0.5])
+    st.observe(o)
+    for i in range(60):
+        holding = i % 2 == 1
+        nxt = np.array([0.0 if holding else 1.0 + rng.uniform(0, 1), rng.uniform(0, 1)])
+        if holding:  # fetch while the gripper is full: fails at once
+            st.observe(nxt, (0.0, 0.0), 0.1, True, action=0, rng=rng)
+        elif i % 4 == 0:
+            st.observe(nxt, (5.0, 0.0), 1.0, False, action=1, rng=rng)
+        else:
+            st.observe(nxt, (0.0, 0.0), 3.0, False, action=0, rng=rng)
+    return st
+
+
+def test_the_executed_actions_failures_split_what_the_greedy_action_never_sees():
+    """split_actions = "executed": the failure heuristic also looks at the action just
+    executed, whose failures tell holding from not; the thesis' reading ("greedy") cannot."""
+    executed, greedy = _mixed_region("executed"), _mixed_region("greedy")
+    assert greedy.n_regions == 1
+    assert executed.n_regions >= 2
+    assert executed.region(np.array([0.0, 0.5])) != executed.region(np.array([1.5, 0.5]))

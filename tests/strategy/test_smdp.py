@@ -12,9 +12,9 @@ from swarm.strategy.smdp import SmdpModel, gamma_running_average
 BETA = 0.1
 
 
-def _hand_model() -> SmdpModel:
+def _hand_model(estimate: str = "factored") -> SmdpModel:
     """s=0, a=1: twice to s'=2 (d = 1 s and 3 s), once to s'=5 (d = 2 s)."""
-    m = SmdpModel(BETA)
+    m = SmdpModel(BETA, estimate)
     m.add(0, 1, 2, 1.0, 10.0, 0.0, False)
     m.add(0, 1, 2, 3.0, 0.0, -1.0, True)
     m.add(0, 1, 5, 2.0, 0.0, 0.5, False)
@@ -57,9 +57,53 @@ def test_reward_hat_eq_5_20_by_hand():
     assert m.sigma(0, 1, 2) == (10.0, -1.0)
 
 
+def test_reward_hat_by_default_is_the_mean_of_each_transitions_discounted_reward():
+    m = _hand_model("sample")
+    own = [math.exp(-0.1) * 10.0, (1 - math.exp(-0.3)) * -1.0 / BETA,
+           (1 - math.exp(-0.2)) * 0.5 / BETA]
+    assert m.reward_hat(0, 1) == pytest.approx(sum(own) / 3, rel=1e-12)
+    assert m.q_transition(0, 1, 2, {2: 4.0}) == pytest.approx(
+        (own[0] + own[1]) / 2 + m.gamma_hat(0, 1, 2) * 4.0, rel=1e-12)
+
+
+def test_the_factored_eq_5_20_overpays_a_slow_reward_that_shares_its_successor_with_fast_failures():
+    """The mechanism of issue 17 in two transitions: a 30-s carry paying 10,000 and a 2-s
+    failure, both back into the one region. Eq. 5.14's expected discounted reward is the mean
+    of e^{-beta d} r; Eq. 5.20 multiplies the mean discount by the mean reward."""
+    sample, factored = SmdpModel(BETA, "sample"), SmdpModel(BETA, "factored")
+    for m in (sample, factored):
+        m.add(0, 0, 0, 30.0, 10_000.0, 0.0, False)
+        m.add(0, 0, 0, 2.0, 0.0, 0.0, True)
+    truth = 10_000.0 * math.exp(-3.0) / 2
+    assert sample.reward_hat(0, 0) == pytest.approx(truth, rel=1e-12)
+    assert factored.reward_hat(0, 0) == pytest.approx(
+        (math.exp(-3.0) + math.exp(-0.2)) / 2 * 10_000.0 / 2, rel=1e-12)
+    assert factored.reward_hat(0, 0) > 8 * truth
+    with pytest.raises(ValueError, match="reward_estimate"):
+        SmdpModel(BETA, "mean")
+
+
+@pytest.mark.parametrize("estimate", ["sample", "factored"])
+def test_remove_and_rebuild_keep_the_discounted_rewards(estimate):
+    rng = np.random.default_rng(3)
+    rows = [(int(rng.integers(3)), int(rng.integers(2)), int(rng.integers(3)),
+             float(rng.exponential(5.0)), float(rng.normal()), float(rng.normal()), False)
+            for _ in range(60)]
+    one, many = SmdpModel(BETA, estimate), SmdpModel(BETA, estimate)
+    for row in rows:
+        one.add(*row)
+    one.add(0, 0, 1, 7.0, 3.0, 1.0, False)
+    one.remove(0, 0, 1, 7.0, 3.0, 1.0, False)
+    cols = [np.array(c) for c in zip(*rows)]
+    many.add_many(*cols)
+    for s in range(3):
+        for a in one.actions(s):
+            assert one.reward_hat(s, a) == pytest.approx(many.reward_hat(s, a), rel=1e-9)
+
+
 def test_eq_5_17_and_eq_5_20_agree():
     rng = np.random.default_rng(1)
-    m = SmdpModel(0.3)
+    m = SmdpModel(0.3, "factored")
     for _ in range(400):
         m.add(int(rng.integers(4)), int(rng.integers(3)), int(rng.integers(5)),
               float(rng.exponential(2.0)), float(rng.normal()), float(rng.normal()), False)
