@@ -83,10 +83,13 @@ class ExplorerController:
                 "objects": sorted(objects, key=lambda o: o["id"])}
 
     def restore(self, data: dict) -> None:
-        """Continue from `knowledge()`: the affordance table and the tests done per object (the
-        objects' properties are seen again; they are in the knowledge for the reports)."""
+        """Continue from `knowledge()`: the affordance table, the tests done per object and the
+        properties of the objects seen (their last poses were not saved: 0 until seen again)."""
         self.observer.table = AffordanceTable.from_dict(data["affordances"])
         self._done = {int(k): int(v) for k, v in data["explored"].items()}
+        self.observer.objects = {int(o["id"]): SeenObject(
+            int(o["id"]), o["shape"], o["width"], o["height"], o["mass"], o["friction"],
+            0.0, 0.0, 0.0, 0.0) for o in data.get("objects", [])}
 
     def _to(self, phase: str, ticks: int = 0) -> None:
         self._phase, self._timer = phase, ticks

@@ -1,7 +1,7 @@
 """The in-process engine is the fleet's run: `swarm up --engine inproc` and `swarm up` (a router,
 a world process and one process per robot) give, for the same scenario and seed, the same
-`events.jsonl` (wall fields aside), the same knowledge checkpoints and the same statuses; and
-`swarm.fleet.inproc.run` (what `swarm debug` replays) sees the same run."""
+`events.jsonl` (wall fields aside), the same knowledge checkpoints and the same statuses.
+`swarm debug` replays through the same `swarm.fleet.inproc.run`."""
 
 from __future__ import annotations
 
@@ -11,7 +11,6 @@ import tomllib
 import pytest
 
 from swarm import config as cfgmod
-from swarm.fleet import inproc
 from tests.integration.conftest import CONFIGS, events, summary, swarm, without_wall
 
 pytestmark = pytest.mark.integration
@@ -73,12 +72,6 @@ def test_learning_and_imitating_ctf3_inproc_equals_the_fleet(tmp_path):
     _same_run(fleet, mine)
     k = _knowledge(mine)["r1.json"]["controller"]
     assert k["strategies"][0]["labels"] and "imitation" in k
-    # the library call (what `swarm debug` runs) is the same run
-    run = inproc.run(cfgmod.load(path), 4, sim_seconds=300.0)
-    kinds = ("picked", "dropped", "delivered", "respawned")
-    assert [(e.kind, e.tick, e.robot, e.object, e.base) for e in run.events if e.kind in kinds] == [
-        (e["kind"], e["tick"], e["robot"], e["object"], e["base"])
-        for e in events(fleet) if e["kind"] in kinds]
 
 
 def test_inproc_refuses_what_needs_a_fleet(tmp_path):

@@ -1,0 +1,78 @@
+"""The robot core (swarm/robot/core.py) without a bus: a `Robot` restored from its knowledge
+knows everything it saved — strategy, imitation log and counters, affordance table, whom it
+imitates and the distances — for the controllers that learn; the status and checkpoint grids
+follow the robot's phase. Real PyBullet runs the robots (swarm.fleet.inproc)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from swarm import config as cfgmod
+from swarm.experiment import spec
+from swarm.fleet import inproc
+from swarm.robot.core import Robot
+from tests.integration.conftest import CONFIGS
+
+pytestmark = pytest.mark.integration
+
+
+def _roundtrip(data: dict) -> dict:
+    return json.loads(json.dumps(data))
+
+
+def _restored_equal(sc: cfgmod.Scenario, seed: int, run: inproc.InprocRun) -> list[str]:
+    checked = []
+    for rid, robot in run.robots.items():
+        saved = _roundtrip(robot.knowledge())
+        fresh = Robot(sc, rid, seed)
+        fresh.restore(saved)
+        assert _roundtrip(fresh.knowledge()) == saved, rid
+        checked.append(rid)
+    return checked
+
+
+def test_a_learning_imitating_affordance_choosing_robot_restores_everything_it_saved():
+    exp = spec.load(CONFIGS / "experiments" / "ch9_heterogeneous_imitation.toml")
+    sc = exp.condition("affordance").scenario
+    run = inproc.run(sc, 2, sim_seconds=360.0)  # past the 300-s affordance exploration
+    k = run.robots[sc.robot_ids[0]].knowledge()["controller"]
+    assert {"strategies", "imitation", "affordances", "demonstrator"} <= set(k)
+    assert k["affordances"]["rows"]  # it has seen the others act on objects
+    assert _restored_equal(sc, 2, run) == list(run.robots)
+
+
+def test_explorers_restore_their_affordance_table():
+    sc = cfgmod.load(CONFIGS / "affordances.toml")
+    run = inproc.run(sc, 1, sim_seconds=60.0)
+    assert _restored_equal(sc, 1, run)
+
+
+def test_status_and_checkpoints_fall_on_each_robots_phase_of_the_grid():
+    sc = cfgmod.load(CONFIGS / "ctf3.toml")
+    seen: dict[str, list[tuple[float, bool, bool]]] = {}
+
+    def on_start(robot: Robot) -> None:
+        step = robot.step
+
+        def spy(p, robot=robot):
+            s = step(p)
+            seen.setdefault(robot.id, []).append((p.t, s.status is not None, s.checkpoint))
+            return s
+
+        robot.step = spy
+
+    inproc.run(sc, 3, sim_seconds=25.0, on_start=on_start)
+    n = len(sc.robots)
+    for i, rid in enumerate(sc.robot_ids):
+        cfg = sc.robot(rid)
+        status = [t for t, st, _ in seen[rid] if st]
+        ckpt = [t for t, _, c in seen[rid] if c]
+        assert status[0] == 0.0 and ckpt[0] == 0.0
+        dt = sc.world.control_period
+        for t in status[1:]:  # the first tick at or after (k + i/n) * period
+            late = ((t / cfg.status_period - i / n + 1e-9) % 1.0) * cfg.status_period
+            assert late < dt - 1e-9, (rid, t)
+        assert len(status) == pytest.approx(25.0 / cfg.status_period, abs=1.5)
+        assert len(ckpt) == pytest.approx(25.0 / cfg.checkpoint_period, abs=1.5)
