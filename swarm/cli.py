@@ -531,6 +531,15 @@ def experiment_run(
     engine: Annotated[str | None, typer.Option(
         help="inproc (one process per run) or fleet (real processes and a bus); default: the "
              "experiment's `engine` (inproc if it names none).")] = None,
+    executor: Annotated[str, typer.Option(
+        help="local (J runs at a time on this machine) or dask (every run a task on a Dask "
+             "cluster).")] = "local",
+    scheduler: Annotated[str | None, typer.Option(
+        help="With --executor dask: the scheduler, e.g. tcp://HOST:8786 (default: a local "
+             "cluster of --jobs workers).")] = None,
+    shared_dir: Annotated[bool, typer.Option(
+        help="With --executor dask: the workers see --out at the same path (no copying back).")]
+    = False,
 ) -> None:
     """Run every (condition, seed) as a lockstep run, then write the report. Resumable."""
     from rich.console import Console
@@ -553,6 +562,10 @@ def experiment_run(
         raise SwarmError(f"--jobs: {n_jobs} is out of range; use a positive integer")
     if engine is not None and engine not in ("inproc", "fleet"):
         raise SwarmError(f"--engine: {engine!r} is not an engine; use inproc or fleet")
+    if executor not in ("local", "dask"):
+        raise SwarmError(f"--executor: {executor!r} is not an executor; use local or dask")
+    if executor != "dask" and (scheduler or shared_dir):
+        raise SwarmError("--scheduler and --shared-dir need --executor dask")
     if engine == "inproc" and any(c.scenario.world.clock != "lockstep" for c in exp.conditions):
         raise SwarmError("--engine inproc runs lockstep only; this experiment has a realtime "
                          "condition")
@@ -576,7 +589,16 @@ def experiment_run(
                 failed[0] += 1
             progress.update(task, advance=1, failed=failed[0])
 
-        results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition, engine)
+        if executor == "dask":
+            from swarm.experiment import dask_executor
+
+            try:
+                results = dask_executor.run_experiment(exp, out_dir, n_jobs, on_result, condition,
+                                                       engine, scheduler, shared_dir)
+            except OSError as e:  # the scheduler cannot be reached
+                raise SwarmError(f"--scheduler {scheduler}: {e}") from None
+        else:
+            results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition, engine)
     ran = sum(r.status == "ok" for r in results)
     done = sum(r.status == "done" for r in results)
     console.print(f"{exp.name}: {ran} runs made now, {done} finished earlier, "

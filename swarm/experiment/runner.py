@@ -117,7 +117,8 @@ def _up_argv(exp: Experiment, rs: RunSpec, engine: str | None = None) -> list[st
     return argv
 
 
-def _set_aside(run_dir: Path) -> None:
+def set_aside(run_dir: Path) -> None:
+    """Move a failed attempt out of the way (`seed-<seed>.failed-<k>`), keeping it."""
     if not run_dir.exists():
         return
     k = 1
@@ -129,7 +130,7 @@ def _set_aside(run_dir: Path) -> None:
 def run_one(exp: Experiment, rs: RunSpec, engine: str | None = None) -> RunResult:
     """Run one (condition, seed) with the experiment's engine (or `engine`); record a failure
     instead of raising."""
-    _set_aside(rs.run_dir)
+    set_aside(rs.run_dir)
     rs.run_dir.mkdir(parents=True)
     # `swarm up` asks for SIGTERM when this process dies (and stops its fleet cleanly), so a
     # killed runner leaves no fleet running; PR_SET_PDEATHSIG follows the starting thread, which
@@ -148,11 +149,16 @@ def run_one(exp: Experiment, rs: RunSpec, engine: str | None = None) -> RunResul
     if proc.returncode == 0 and is_finished(rs.run_dir):
         return RunResult(rs, "ok", wall)
     lines = [ln for ln in text.splitlines() if ln.strip()]
-    (rs.run_dir / "failed.json").write_text(json.dumps({
-        "condition": rs.condition, "seed": rs.seed, "exit_code": proc.returncode,
-        "last_line": lines[-1] if lines else "", "log": str(rs.run_dir / "up.log"),
-        "logs": str(rs.run_dir / "logs")}, indent=2))
+    record_failure(rs, proc.returncode, lines[-1] if lines else "")
     return RunResult(rs, "failed", wall)
+
+
+def record_failure(rs: RunSpec, exit_code: int, last_line: str) -> None:
+    """The run's `failed.json`: what the report lists and the next `run` retries."""
+    (rs.run_dir / "failed.json").write_text(json.dumps({
+        "condition": rs.condition, "seed": rs.seed, "exit_code": exit_code,
+        "last_line": last_line, "log": str(rs.run_dir / "up.log"),
+        "logs": str(rs.run_dir / "logs")}, indent=2))
 
 
 def run_experiment(exp: Experiment, out: Path, jobs: int,
