@@ -1,4 +1,5 @@
-"""The world process: runs the `Simulation` on the bus under the lockstep or realtime clock.
+"""The world process: runs the `Simulation` on the bus under the lockstep or realtime clock
+(`LockstepClock`, `RealtimeClock`: what differs between the two, so that the loop does not branch).
 
 Lockstep (DESIGN.md, "Time"): publish `Perception(k)` to every live robot, wait for each one's
 `Command(k)` until `lockstep_deadline` (a robot that misses it keeps its last command and a `late`
@@ -90,6 +91,71 @@ def latency_counters(latency: LatencyHistogram, applied: int = 0, stale: int = 0
             "latency_p99_ms": p99, "latency_max_ms": 1000.0 * latency.max, **out}
 
 
+class LockstepClock:
+    """Lockstep: the world waits for every live robot's command for tick k (until
+    `lockstep_deadline`), then steps; the truth goes out after the step."""
+
+    lossless = True
+    """Perceptions and commands must not be dropped: a lost one would stall the tick."""
+    holds_for_restarts = True
+    """While a lost robot may still be restarted, the clock stands still."""
+
+    def start(self, world: WorldProcess) -> None:
+        pass
+
+    def accepts(self, cmd_tick: int, current: int) -> bool:
+        """A command for a tick nobody has perceived yet is not this robot's process'."""
+        return cmd_tick <= current
+
+    def exchange(self, world: WorldProcess, tick: int) -> None:
+        """Between the perceptions of `tick` going out and the commands being applied."""
+        world._collect_lockstep(tick)
+
+    def applied(self, world: WorldProcess, cmd: Command, tick: int) -> None:
+        pass
+
+    def after_step(self, world: WorldProcess) -> None:
+        if world.sim.tick % world.sc.world.truth_every == 0:
+            world._truth_pub.put(world.sim.truth())
+
+
+class RealtimeClock:
+    """Realtime: the world applies, at the end of each wall-clock period, the latest command of
+    each robot (normally its answer to this tick) and steps; counts stale commands."""
+
+    lossless = False
+    holds_for_restarts = False
+
+    def start(self, world: WorldProcess) -> None:
+        self.wall0 = time.monotonic()
+        self.tick0 = world.sim.tick  # not 0 after a resume
+
+    def accepts(self, cmd_tick: int, current: int) -> bool:
+        return True
+
+    def exchange(self, world: WorldProcess, tick: int) -> None:
+        # The commands answering these perceptions arrive while the world waits for the
+        # period's end, and are applied then. Stepping the physics first and then waiting would
+        # hold the GIL while the commands come in (the zenoh callback that receives them waits
+        # for it: ~10 ms with 10 robots) and apply each one a period late. The truth goes out
+        # once the robots have answered (or at the period's end): its readers then do not
+        # compete with the robots for the CPU.
+        boundary = self.wall0 + (tick - self.tick0 + 1) * world.sc.world.control_period
+        if tick % world.sc.world.truth_every == 0:
+            world._await_answers(tick, boundary)
+            world._truth_pub.put(world.sim.truth())
+        ahead = boundary - time.monotonic()
+        if ahead > 0:
+            world._stop.wait(ahead)
+
+    def applied(self, world: WorldProcess, cmd: Command, tick: int) -> None:
+        world.applied += 1
+        world.stale += cmd.tick != tick
+
+    def after_step(self, world: WorldProcess) -> None:
+        pass
+
+
 class WorldProcess:
     """Wires a Simulation to the bus; `run()` until the stop rule or `stop()`."""
 
@@ -108,6 +174,7 @@ class WorldProcess:
         self._delivered: dict[str, int] = {}
         self.run_dir = run_dir
         self.lockstep = scenario.world.clock == "lockstep"
+        self.clock = LockstepClock() if self.lockstep else RealtimeClock()
         self._cond = threading.Condition()
         self._stop = stop or threading.Event()
         self._tick = 0
@@ -124,7 +191,7 @@ class WorldProcess:
         self.deliveries = 0
         ids = set(self.sim.robot_ids)
         self._ids = ids
-        self._perc_pubs = {r: node.publisher(self.keys.perception(r), lossless=self.lockstep)
+        self._perc_pubs = {r: node.publisher(self.keys.perception(r), lossless=self.clock.lossless)
                            for r in self.sim.robot_ids}
         self._events_pub = node.publisher(self.keys.events(), lossless=True)
         self._truth_pub = node.publisher(self.keys.truth(), lossless=False)
@@ -191,7 +258,7 @@ class WorldProcess:
             if rid not in self._ids:
                 self.unknown_cmds += 1
                 return
-            if self.lockstep and cmd.tick > self._tick:
+            if not self.clock.accepts(cmd.tick, self._tick):
                 # nobody has seen that perception yet: not a command of this robot's process
                 self.future_cmds += 1
                 return
@@ -235,7 +302,7 @@ class WorldProcess:
         `world.rejoin_timeout` wall seconds the world gives up on it (`robot_gone`) and goes
         on with its body frozen. Returns True if it waited (liveliness must be looked at again).
         """
-        if not self.lockstep:
+        if not self.clock.holds_for_restarts:
             return False
         pending = [r for r in self._frozen if r not in self._gave_up
                    and self.sc.robot(r).restart == "always"]
@@ -331,8 +398,7 @@ class WorldProcess:
         self.node.declare_alive("world", "world")
         self._wait_for_robots()
         wall0 = time.monotonic()
-        tick0 = self.sim.tick  # not 0 after a resume
-        period = self.sc.world.control_period
+        self.clock.start(self)
         if self.resumed_from is None:
             self._emit(WorldEvent("start", 0, 0.0, detail={"robots": float(len(self._ids))}))
             self._write_snapshot()  # a world that dies before the first periodic one can resume
@@ -361,37 +427,18 @@ class WorldProcess:
                 self._sent_at.pop(tick - LATENCY_TICKS, None)
             for rid, payload in payloads.items():
                 self._perc_pubs[rid].put_raw(payload)
-            if self.lockstep:
-                self._collect_lockstep(tick)
-            else:
-                # Realtime: the commands answering these perceptions arrive while the world waits
-                # for the period's end, and are applied then. Stepping the physics first and then
-                # waiting would hold the GIL while the commands come in (the zenoh callback that
-                # receives them waits for it: ~10 ms with 10 robots) and apply each one a period
-                # late. The truth goes out once the robots have answered (or at the period's
-                # end): its readers then do not compete with the robots for the CPU.
-                boundary = wall0 + (tick - tick0 + 1) * period
-                truth_due = tick % self.sc.world.truth_every == 0
-                if truth_due:
-                    self._await_answers(tick, boundary)
-                    self._truth_pub.put(self.sim.truth())
-                ahead = boundary - time.monotonic()
-                if ahead > 0:
-                    self._stop.wait(ahead)
+            self.clock.exchange(self, tick)
             with self._cond:
                 latest = dict(self._latest)
             for rid, cmd in latest.items():
                 if rid not in self._frozen:
                     self.sim.apply(rid, cmd)
-                    if not self.lockstep:
-                        self.applied += 1
-                        self.stale += cmd.tick != tick
+                    self.clock.applied(self, cmd, tick)
             delivered = False
             for ev in self.sim.step():
                 self._emit(ev)
                 delivered = delivered or ev.kind == "delivered"
-            if self.lockstep and self.sim.tick % self.sc.world.truth_every == 0:
-                self._truth_pub.put(self.sim.truth())
+            self.clock.after_step(self)
             if delivered or self.sim.tick % self.sc.world.snapshot_every == 0:
                 self._write_snapshot()  # after a delivery too: a resume must not deliver it again
         wall = time.monotonic() - wall0
