@@ -139,7 +139,10 @@ class Imitator:
         for rid, d in seen.items():
             w = self.windows.get(rid)
             if w is None:
-                w = self.windows[rid] = Window(self.config, self._derive)
+                # D's view is derived when a recognition first reads a frame (`understand`), not
+                # as it arrives: most frames are never read (measured: the transforms were 17 %
+                # of a six-robot learning + imitating run in one process)
+                w = self.windows[rid] = Window(self.config)
             frames = w.add(p, d)
             if frames is not None:
                 ready[rid] = frames
@@ -171,7 +174,7 @@ class Imitator:
         return v
 
     def _derive(self, p: Perception, d: SeenRobot) -> tuple[np.ndarray, Percept, tuple[int, int]]:
-        """What recognition needs of a frame, computed once when it arrives: O^D's entry
+        """What recognition needs of a frame, computed once, when first read: O^D's entry
         (Upsilon_s of D's view, Eq. 8.8), D's I_a for the votes, and which objects are D's
         "object" (nearest free one) and "held" one."""
         v = self.demonstrator_view(p, d)
@@ -180,8 +183,10 @@ class Imitator:
     def understand(self, rid: str, frames: Sequence[Frame], view: StrategyView,
                    goals: Sequence[Goal]) -> list[ImportedEpisode]:
         """Recognise one stretch of `rid` and turn its traces into episodes worth importing."""
-        derived = [f.derived if f.derived is not None else self._derive(f.perception, f.demonstrator)
-                   for f in frames]
+        for f in frames:
+            if f.derived is None:
+                f.derived = self._derive(f.perception, f.demonstrator)
+        derived = [f.derived for f in frames]
         obs = np.array([o for o, _, _ in derived], dtype=float)
         times = np.array([f.t for f in frames], dtype=float)
         step_votes = votes(progress_matrix(goals, [pc for _, pc, _ in derived]), self.config.vote_tolerance)

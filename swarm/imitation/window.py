@@ -29,11 +29,12 @@ from swarm.imitation.config import ImitationConfig
 from swarm.protocol import Perception, SeenRobot
 
 
-@dataclass(frozen=True)
+@dataclass
 class Frame:
     """One entry of O^I: the imitator's raw perception and the demonstrator as seen in it, with
-    what the imitator derived from it when it arrived (whatever the window's `derive` returns;
-    the imitator stores D's I_s and I_a there, so recognition does not redo them)."""
+    what the imitator derived from it (whatever the window's `derive` returns, when it arrived;
+    the imitator leaves it None and fills in D's I_s and I_a the first time a recognition reads
+    the frame, so that frames no recognition reads are never transformed, and none twice)."""
 
     t: float
     perception: Perception
