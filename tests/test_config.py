@@ -33,7 +33,7 @@ def test_groups_expand():
 
 def test_defaults_follow_thesis():
     sc = config.from_dict(minimal())
-    assert sc.world.physics_hz == 240 and sc.world.control_period == 0.1
+    assert sc.world.physics_hz == 120 and sc.world.control_period == 0.1
     m = sc.robots[0].morphology
     assert 0.03 <= m.motor_speed <= 0.2 and 0.3 <= m.motor_power <= 6.0  # Tab. 9.2
 

@@ -113,7 +113,7 @@ def test_bumper_touches_wall_but_not_floor(make_sim, drive):
 
 def test_truth_and_clock(make_sim, drive):
     sim = make_sim([{"id": "a", "position": [1, 2], "yaw": 90.0}, {"id": "b"}],
-                   objects=[{"count": 3}], control_period=0.05)
+                   objects=[{"count": 3}], control_period=0.05, physics_hz=240.0)
     assert sim.robot_ids == ("a", "b") and sim.tick == 0 and sim.substeps == 12
     drive(sim, 4)
     tr = sim.truth()
