@@ -50,7 +50,7 @@ class ExplorerController:
     name = "explorer"
 
     def __init__(self, scenario: Scenario, robot: RobotConfig, rng: np.random.Generator,
-                 rounds: int = 1) -> None:
+                 rounds: int = 1, observer: AffordanceObserver | None = None) -> None:
         self.rng = rng
         m = robot.morphology
         self.front = m.chassis[0] / 2
@@ -60,7 +60,8 @@ class ExplorerController:
         # slow robots (Tab. 9.2: 0.03 m/s) need longer to push 0.2 m and to pull 0.4 m
         self.push_ticks = max(PUSH_TICKS, math.ceil(0.2 / (0.6 * m.motor_speed) / 0.1))
         self.pull_ticks = max(PULL_TICKS, math.ceil(0.4 / (0.5 * m.motor_speed) / 0.1))
-        self.observer = AffordanceObserver(robot.id)
+        self.observer = observer if observer is not None else AffordanceObserver(robot.id)
+        """Where its tests are recorded (a learning robot's own observer: one table)."""
         self._done: dict[int, int] = {}
         self._target: int | None = None
         self._phase = "choose"

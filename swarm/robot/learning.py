@@ -25,6 +25,12 @@ else; its affordance observer (when it chooses by affordances) records its own t
 sees of the others' from the start. The strategy and the imitator wait meanwhile: nothing of the
 task is done, so there is nothing to learn or imitate (our choice; the thesis runs exploration and
 the task as separate experiments).
+
+The controller runs through its phases in this order, each until it is done (`phase`):
+"affordances" (the exploration behaviours, while `affordance.explore_seconds` last), "skills"
+(the skill layer's babbling, with `skills = "learned"`, until it hands control to the strategy)
+and "task" (strategy, imitation and skills); a phase that does not apply is skipped. Every
+component is built in the constructor.
 """
 
 from __future__ import annotations
@@ -47,6 +53,10 @@ from swarm.robot.learned import LearnedSkills
 from swarm.robot.preprocess import collect_observation, push_observation
 from swarm.robot.skills import RUNNING, manual_skills
 from swarm.strategy import Strategy
+
+
+PHASES = ("affordances", "skills", "task")
+"""A learning robot's phases, in order (see the module docstring)."""
 
 
 class LearningController:
@@ -96,9 +106,10 @@ class LearningController:
         self.explorer: ExplorerController | None = None
         if self.explore_until > 0 and not passive:
             own = np.random.default_rng(int(rng.integers(2**63)))
-            self.explorer = ExplorerController(scenario, robot, own, rounds=robot.explore_rounds)
-            if self.affordances is not None:
-                self.explorer.observer = self.affordances
+            self.explorer = ExplorerController(scenario, robot, own, rounds=robot.explore_rounds,
+                                               observer=self.affordances)
+        self.phase = PHASES[0]
+        self._next_phase()
         self._base_radius = {b.id: b.radius for b in scenario.world.bases}
         self._rest_height = min((o.width if o.shape == "sphere" else o.height) / 2
                                 for o in scenario.world.objects) if scenario.world.objects else 0.1
@@ -136,16 +147,34 @@ class LearningController:
             strategy.import_episode(ep.observations, ep.actions, ep.durations, ep.reward_splits,
                                     source=f"imitation:{ep.demonstrator}", rng=self.rng)
 
+    def _applies(self, phase: str) -> bool:
+        if phase == "affordances":
+            return self.explorer is not None
+        if phase == "skills":
+            return self.learned is not None and self.learned.exploring
+        return True
+
+    def _next_phase(self) -> None:
+        """From the current phase to the first one at or after it that applies."""
+        i = PHASES.index(self.phase)
+        while not self._applies(PHASES[i]):
+            i += 1
+        self.phase = PHASES[i]
+
     def step(self, p: Perception, motivation: MotivationState) -> Command:
-        if self.explorer is not None:
+        if self.phase == "affordances":
             if p.t < self.explore_until:
                 self._state = f"affordances:{self.explorer.state()}"
                 return self.explorer.step(p)
             self.explorer = None  # the task begins; the next skill opens the gripper as it needs
+            self.phase = "skills"
+            self._next_phase()
         if self.learned is not None:
             self.learned.perceive(p)
+        if self.phase == "skills":
             if self.learned.exploring:
                 return self._explore(p)
+            self.phase = "task"
         strategy = self.strategies[motivation.active if motivation.active < len(self.strategies)
                                    else 0]
         if self.affordances is not None:
