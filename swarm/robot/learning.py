@@ -54,7 +54,6 @@ from swarm.robot.preprocess import collect_observation, push_observation
 from swarm.robot.skills import RUNNING, manual_skills
 from swarm.strategy import Strategy
 
-
 PHASES = ("affordances", "skills", "task")
 """A learning robot's phases, in order (see the module docstring)."""
 
