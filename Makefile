@@ -27,7 +27,7 @@ demo: $(STAMP)
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q --durations=20
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests

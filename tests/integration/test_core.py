@@ -35,8 +35,11 @@ def _restored_equal(sc: cfgmod.Scenario, seed: int, run: inproc.InprocRun) -> li
 
 def test_a_learning_imitating_affordance_choosing_robot_restores_everything_it_saved():
     exp = spec.load(CONFIGS / "experiments" / "ch9_heterogeneous_imitation.toml")
-    sc = exp.condition("affordance").scenario
-    run = inproc.run(sc, 2, sim_seconds=360.0)  # past the 300-s affordance exploration
+    data = cfgmod.to_dict(exp.condition("affordance").scenario)
+    for r in data["robots"]:
+        r["affordance"]["explore_seconds"] = 40.0
+    sc = cfgmod.from_dict(data)
+    run = inproc.run(sc, 2, sim_seconds=120.0)  # past the affordance exploration
     k = run.robots[sc.robot_ids[0]].knowledge()["controller"]
     assert {"strategies", "imitation", "affordances", "demonstrator"} <= set(k)
     assert k["affordances"]["rows"]  # it has seen the others act on objects

@@ -78,7 +78,7 @@ def test_a_dask_cluster_runs_the_experiment_as_the_local_executor_does(tmp_path)
 name = "tiny"
 scenario = "{CONFIGS / 'ctf3.toml'}"
 seeds = 2
-sim_seconds = 100.0
+sim_seconds = 60.0
 compare = ["best", "nearest"]
 metrics = ["time", "reward_rate", "base_share"]
 plots = []

@@ -15,6 +15,9 @@ split, and the one distinction that matters, holding or not, is what the splits 
 
 from __future__ import annotations
 
+import copy
+import functools
+
 import numpy as np
 import pytest
 
@@ -39,6 +42,17 @@ def learn(seed: int, steps: int = 600, imports: bool = False, interference: floa
     return strategy, world
 
 
+@functools.cache
+def _learned(seed: int) -> tuple[Strategy, CarryWorld]:
+    return learn(seed)
+
+
+def learned_alone(seed: int) -> tuple[Strategy, CarryWorld]:
+    """`learn(seed)`, learned once for the tests that read it; each gets its own copy (the
+    world's generator draws the holding observations), so test order does not matter."""
+    return copy.deepcopy(_learned(seed))
+
+
 def greedy_share(strategy: Strategy, observations: np.ndarray, action: int) -> float:
     return float(np.mean([strategy.greedy_action(o) == action for o in observations]))
 
@@ -51,7 +65,7 @@ CASES = {"alone": {}, "imports": {"imports": True}, "interference": {"interferen
 def test_the_rich_option_is_greedy_while_holding_in_nine_of_ten_seeds(case):
     wins, shares = 0, []
     for seed in range(10):
-        strategy, world = learn(seed, **CASES[case])
+        strategy, world = learned_alone(seed) if case == "alone" else learn(seed, **CASES[case])
         share = greedy_share(strategy, world.holding_observations(50), RICH)
         shares.append(round(share, 2))
         wins += share > 0.5
@@ -63,7 +77,7 @@ def test_the_rich_option_is_greedy_while_holding_in_nine_of_ten_seeds(case):
 def test_the_abstraction_tells_holding_from_not_holding():
     separated = 0
     for seed in range(10):
-        strategy, world = learn(seed)
+        strategy, world = learned_alone(seed)
         empty = np.stack([np.full(50, 1.5), np.linspace(0.5, 3.0, 50), np.arange(50) % 2.0], 1)
         holding = world.holding_observations(50)
         fetch_empty = greedy_share(strategy, empty, FETCH)
