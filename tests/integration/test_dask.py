@@ -142,3 +142,29 @@ def test_dask_options_need_the_dask_executor(tmp_path):
     r = swarm("experiment", "run", str(CONFIGS / "experiments" / "ctf3-nearest-vs-best.toml"),
               "--scheduler", "tcp://127.0.0.1:1", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--scheduler and --shared-dir need --executor dask" in r.stderr
+
+
+def test_a_local_dask_cluster_with_a_shared_directory_writes_the_runs_in_place(tmp_path):
+    """Without --scheduler: a LocalCluster of --jobs workers; with --shared-dir the workers
+    write each run into --out themselves (nothing is packed back)."""
+    exp = tmp_path / "small.toml"
+    exp.write_text(f"""
+[experiment]
+name = "small"
+scenario = "{CONFIGS / 'ctf1.toml'}"
+seeds = 2
+sim_seconds = 30.0
+metrics = ["time"]
+plots = []
+[conditions.only]
+""")
+    out = tmp_path / "out"
+    r = swarm("experiment", "run", str(exp), "--out", str(out), "--executor", "dask", "--jobs", "2",
+              "--shared-dir", timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "2 runs made now" in r.stdout
+    for seed in (1, 2):
+        rd = out / "runs" / "only" / f"seed-{seed}"
+        assert json.loads((rd / "summary.json").read_text())["completed"]
+        assert (rd / "up.log").exists()
+    assert not list((out / "runs" / "only").glob(".seed-*-scenario.toml"))
