@@ -91,8 +91,13 @@ class StrategyConfig:
     again, and an outcome cluster mixes states that must be told apart (a failed carry and an
     empty-handed drive): tests/strategy/test_carry.py."""
     split_alpha: float = _p(1e-3, lo=0.0, hi=1.0)
-    """... and the re-drawn groups must explain the proposed ones on the observations the tree
-    did not see at this significance (chi-square test of independence; ours)."""
+    """... and the cut must be supported at this significance (chi-square tests; ours)."""
+    split_evidence: str = _p("region", choices=("region", "proposal"))
+    """What supports a cut the tree drew: the proposal's own groups against the cut, or else
+    every interaction of the region, each action's outcomes (failed; succeeded with a reward;
+    succeeded without) on the two sides, the tables' chi-square statistics summed ("region",
+    ours), or the proposal's groups alone ("proposal", the earlier reading). See connected.py
+    `supported_groups`."""
     split_actions: str = _p("executed", choices=("executed", "greedy"))
     """Failure heuristic (Eq. 5.27) on pi(s) and also on the action just executed ("executed",
     ours), or on pi(s) alone ("greedy", the thesis); see failure_heuristic.py."""

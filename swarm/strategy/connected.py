@@ -85,9 +85,45 @@ def split_groups(groups: Sequence[np.ndarray], observations_of, gap: float,
 
 
 
+def outcome_classes(failed: np.ndarray, rewards: np.ndarray,
+                    successors: np.ndarray | None = None) -> np.ndarray:
+    """An interaction's outcome for the split test: failed (0), succeeded with a transition
+    reward > 0 (1) or without (2), and, if given, the region it led to (what the transition
+    heuristic splits on)."""
+    failed = np.asarray(failed, dtype=bool)
+    kind = np.where(failed, 0, np.where(np.asarray(rewards, dtype=float) > 0, 1, 2))
+    if successors is None:
+        return kind
+    return 3 * np.asarray(successors, dtype=np.int64) + kind
+
+
+def region_evidence(side: np.ndarray, actions: np.ndarray, outcomes: np.ndarray) -> float:
+    """p-value that the outcomes of every action are the same on every side of a cut: per
+    action a table side x outcome of its interactions, the chi-square statistics (no
+    continuity correction) and degrees of freedom of the tables that have two rows and two
+    columns summed (independent tables), and the sum's upper tail. 1.0 if no table counts."""
+    from scipy.stats import chi2, chi2_contingency
+
+    stat, dof = 0.0, 0
+    for a in np.unique(actions):
+        mine = actions == a
+        rows, r_idx = np.unique(side[mine], return_inverse=True)
+        cols, c_idx = np.unique(outcomes[mine], return_inverse=True)
+        if len(rows) < 2 or len(cols) < 2:
+            continue
+        table = np.zeros((len(rows), len(cols)))
+        np.add.at(table, (r_idx, c_idx), 1)
+        res = chi2_contingency(table, correction=False)
+        stat += float(res.statistic)
+        dof += int(res.dof)
+    return float(chi2.sf(stat, dof)) if dof else 1.0
+
+
 def supported_groups(groups: Sequence[np.ndarray], observations_of, depth: int,
                      min_leaf: int, alpha: float = 1e-3,
-                     leaf_fraction: float = 0.1) -> tuple[np.ndarray, ...]:
+                     leaf_fraction: float = 0.1,
+                     region: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+                     ) -> tuple[np.ndarray, ...]:
     """The groups as far as the observations can tell them apart: a decision tree of at most
     `depth` levels (scikit-learn's CART, leaves of at least `min_leaf` observations and of
     `leaf_fraction` of them) learns the
@@ -99,8 +135,16 @@ def supported_groups(groups: Sequence[np.ndarray], observations_of, depth: int,
     ones: a chi-square test of independence (scipy) between the two must reject at `alpha`;
     else one group is returned (a tree finds some cut in any noise: the leaf size and the test
     keep it from taking one; a test on held-out halves was too weak with the 10-20 traces a young
-    region has). depth <= 0 returns
-    the groups unchanged."""
+    region has). With `region` = (ids, actions, outcome classes) of all the region's
+    interactions, a cut the proposal's own groups do not support may still be supported by all
+    of them (`region_evidence`): a cut a region turns on (holding an object or not) shows in
+    every action's outcomes, so the evidence of the other actions adds to that of the proposing
+    one. Measured (ch8 alone, seed 2, 3,000 s): the robots make about 300 decisions, their
+    regions hold 10-30 interactions per action, and 94-214 proposals per robot were rejected on
+    the proposing action's traces alone while holding and not stayed mixed; with the region's
+    evidence 58-148, P_f's exploration fell from 48 % to 33 % of the decisions and the share of
+    black after the first black delivery rose from 47 % to 65 %. depth <= 0 returns the groups
+    unchanged."""
     from scipy.stats import chi2_contingency
     from sklearn.tree import DecisionTreeClassifier
 
@@ -120,6 +164,10 @@ def supported_groups(groups: Sequence[np.ndarray], observations_of, depth: int,
     table = np.zeros((len(used), len(groups)))
     np.add.at(table, (np.searchsorted(used, predicted), labels), 1)
     table = table[:, table.sum(axis=0) > 0]
-    if min(table.shape) < 2 or chi2_contingency(table).pvalue > alpha:
-        return (ids,)
-    return tuple(ids[predicted == j] for j in used)
+    if min(table.shape) >= 2 and chi2_contingency(table).pvalue <= alpha:
+        return tuple(ids[predicted == j] for j in used)
+    if region is not None:
+        r_ids, r_actions, r_outcomes = region
+        if region_evidence(tree.predict(observations_of(r_ids)), r_actions, r_outcomes) <= alpha:
+            return tuple(ids[predicted == j] for j in used)
+    return (ids,)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from swarm.strategy.config import StrategyConfig, StrategyError
-from swarm.strategy.connected import split_groups, supported_groups
+from swarm.strategy.connected import outcome_classes, split_groups, supported_groups
 from swarm.strategy.experience import Experience
 from swarm.strategy.exploration import choose_action, decayed_epsilon, greedy_probability
 from swarm.strategy.failure_heuristic import FailureHeuristic
@@ -170,8 +170,14 @@ class Strategy:
         if isinstance(proposal, Split):
             ab, c = self.model.abstraction, self.model.config
             scaled = lambda ids: self.model.experience.observations(ids) / ab.scale  # noqa: E731
+            region = None
+            if c.split_evidence == "region":
+                ids = self.model.traces(proposal.region)
+                _, r, _, failed = self.model.experience.outcomes(ids)
+                region = (ids, self.model.experience.actions(ids), outcome_classes(failed, r))
             groups = supported_groups(proposal.groups, scaled, c.split_depth,
-                                      max(2, c.min_split_visits // 2), c.split_alpha)
+                                      max(2, c.min_split_visits // 2), c.split_alpha,
+                                      region=region)
             if len(groups) < 2:
                 self.rejected += 1
                 return False

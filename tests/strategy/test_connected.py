@@ -39,7 +39,7 @@ def test_split_groups_keeps_order_and_ids():
 def test_a_split_of_two_patches_makes_a_region_per_patch():
     """The strategy applies the cut to every split: a failure-style group holding observations
     at two distant walls becomes two regions, the other group a third."""
-    strategy = Strategy(2, 2, StrategyConfig(heuristics=()))
+    strategy = Strategy(2, 2, StrategyConfig(heuristics=(), split_evidence="proposal"))
     rng = np.random.default_rng(1)
     points = np.r_[rng.uniform(-0.2, 0.2, (30, 2)), rng.uniform(-0.2, 0.2, (30, 2)) + (5, 0),
                    rng.uniform(-0.2, 0.2, (30, 2)) + (2.5, 3)]
@@ -52,3 +52,32 @@ def test_a_split_of_two_patches_makes_a_region_per_patch():
     assert strategy.n_regions == 3
     regions = {strategy.region(np.array(p)) for p in ((0, 0), (5, 0), (2.5, 3))}
     assert len(regions) == 3
+
+
+def test_the_region_s_other_actions_support_a_cut_their_own_traces_are_too_few_for():
+    """Twelve traces of the proposing action cannot show the holding cut at 1e-3; the region's
+    other actions, whose outcomes also turn on holding, can (`split_evidence = "region"`)."""
+    from swarm.strategy.connected import outcome_classes, region_evidence, supported_groups
+
+    rng = np.random.default_rng(4)
+    n = 80
+    holding = np.arange(n) % 2 == 0
+    obs = np.stack([np.where(holding, 0.0, rng.uniform(0.3, 3.0, n)), rng.uniform(0.5, 3.0, n)], 1)
+    of = lambda ids: obs[ids]  # noqa: E731
+    actions = rng.integers(0, 4, n)
+    # fetch (0) fails when holding; the carries (1-3) pay when holding, not otherwise
+    failed = np.where(actions == 0, holding, rng.random(n) < 0.1)
+    reward = np.where((actions > 0) & holding & ~failed, 20.0, 0.0)
+    outcomes = outcome_classes(failed, reward)
+    ids = np.arange(n)
+    few = ids[actions == 3][:12]  # the proposal: 12 traces of action 3, failed against succeeded
+    f3 = failed[few] | (reward[few] == 0)
+    proposal = (few[f3], few[~f3])
+    assert len(supported_groups(proposal, of, 2, 5)) == 1  # its own traces: too few
+    groups = supported_groups(proposal, of, 2, 5, region=(ids, actions, outcomes))
+    assert len(groups) == 2
+    # a cut that the outcomes do not turn on is not supported by them either
+    side = rng.random(n) < 0.5
+    assert region_evidence(side, actions, outcomes) > 0.01
+    assert region_evidence(holding, actions, outcomes) < 1e-6
+    assert region_evidence(np.zeros(n, bool), actions, outcomes) == 1.0
