@@ -143,8 +143,8 @@ def supported_groups(groups: Sequence[np.ndarray], observations_of, depth: int,
     regions hold 10-30 interactions per action, and 94-214 proposals per robot were rejected on
     the proposing action's traces alone while holding and not stayed mixed; with the region's
     evidence 58-148, P_f's exploration fell from 48 % to 33 % of the decisions and the share of
-    black after the first black delivery rose from 47 % to 65 %. depth <= 0 returns the groups
-    unchanged."""
+    black after the first black delivery rose from 47 % to 65 % (seed 3: 58 % to 64 %).
+    depth <= 0 returns the groups unchanged."""
     from scipy.stats import chi2_contingency
     from sklearn.tree import DecisionTreeClassifier
 
