@@ -89,18 +89,7 @@ def run_experiment(exp: Experiment, out: Path, jobs: int,
     """As runner.run_experiment, with the runs on a Dask cluster; results in plan order."""
     from distributed import as_completed
 
-    specs = runner.prepare(exp, out)
-    if conditions:
-        specs = [rs for rs in specs if rs.condition in set(conditions)]
-    results: dict[RunSpec, RunResult] = {}
-    todo = []
-    for rs in specs:
-        if is_finished(rs.run_dir):
-            results[rs] = RunResult(rs, "done")
-            if on_result:
-                on_result(results[rs])
-        else:
-            todo.append(rs)
+    specs, results, todo = runner.plan(exp, out, conditions, on_result)
     if not todo:
         return [results[rs] for rs in specs]
     client, cluster = _client(scheduler, jobs)

@@ -161,13 +161,11 @@ def record_failure(rs: RunSpec, exit_code: int, last_line: str) -> None:
         "logs": str(rs.run_dir / "logs")}, indent=2))
 
 
-def run_experiment(exp: Experiment, out: Path, jobs: int,
-                   on_result: Callable[[RunResult], None] | None = None,
-                   conditions: Sequence[str] | None = None,
-                   engine: str | None = None) -> list[RunResult]:
-    """Run what is not finished yet, at most `jobs` at a time; results in plan order. With
-    `conditions`, only the runs of those conditions (the others stay "not run"); `engine`
-    overrides the experiment's."""
+def plan(exp: Experiment, out: Path, conditions: Sequence[str] | None = None,
+         on_result: Callable[[RunResult], None] | None = None
+         ) -> tuple[list[RunSpec], dict[RunSpec, RunResult], list[RunSpec]]:
+    """(the runs to consider, the finished ones as "done" results, the ones still to make);
+    `on_result` hears of each finished one. Shared by the local and the Dask executor."""
     specs = prepare(exp, out)
     if conditions:
         specs = [rs for rs in specs if rs.condition in set(conditions)]
@@ -180,6 +178,17 @@ def run_experiment(exp: Experiment, out: Path, jobs: int,
                 on_result(results[rs])
         else:
             todo.append(rs)
+    return specs, results, todo
+
+
+def run_experiment(exp: Experiment, out: Path, jobs: int,
+                   on_result: Callable[[RunResult], None] | None = None,
+                   conditions: Sequence[str] | None = None,
+                   engine: str | None = None) -> list[RunResult]:
+    """Run what is not finished yet, at most `jobs` at a time; results in plan order. With
+    `conditions`, only the runs of those conditions (the others stay "not run"); `engine`
+    overrides the experiment's."""
+    specs, results, todo = plan(exp, out, conditions, on_result)
     lock = threading.Lock()
 
     def work(rs: RunSpec) -> None:

@@ -38,16 +38,13 @@ def _start(argv: list[str], cwd: Path, log: Path, env: dict | None = None) -> su
                             stderr=subprocess.STDOUT, start_new_session=True)
 
 
-def _wait_port(port: int, proc: subprocess.Popen, timeout: float = 60.0) -> None:
-    deadline = time.monotonic() + timeout
-    while True:
-        assert proc.poll() is None, "the scheduler exited"
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-            return
-        except OSError:
-            assert time.monotonic() < deadline, "the scheduler did not listen"
-            time.sleep(0.1)
+def _wait_for_workers(port: int, n: int) -> None:
+    """Block until the scheduler listens and n workers have joined it (distributed's own
+    connect-with-retry and `wait_for_workers`: no polling here)."""
+    from distributed import Client
+
+    with Client(f"tcp://127.0.0.1:{port}", timeout="60s") as c:
+        c.wait_for_workers(n, timeout=120)
 
 
 def _kill(proc: subprocess.Popen) -> None:
@@ -96,7 +93,6 @@ plots = []
                     "--no-dashboard"], tmp_path / "scheduler", tmp_path / "scheduler.log")
     workers = []
     try:
-        _wait_port(port, sched)
         for name in ("a", "b"):
             home = tmp_path / f"worker-{name}"
             (home / "tmp").mkdir(parents=True)
@@ -104,12 +100,16 @@ plots = []
                                    "--nworkers", "1", "--no-dashboard", "--name", name],
                                   home, tmp_path / f"worker-{name}.log",
                                   {**ENV, "TMPDIR": str(home / "tmp")}))
+        assert sched.poll() is None
+        _wait_for_workers(port, 2)
         out = tmp_path / "dask"
         client = subprocess.Popen(
             [sys.executable, "-m", "swarm", "experiment", "run", str(exp), "--out", str(out),
              "--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{port}"],
             env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # kill worker a while it holds a run: its scratch directory is there
+        # kill worker a while it holds a run: its scratch directory is there (a bounded poll of
+        # the worker's files: the run happens inside a worker process, there is no message of
+        # its start to wait on)
         scratch = tmp_path / "worker-a" / "tmp"
         deadline = time.monotonic() + 120
         while not any(scratch.glob("swarm-dask-run-*/run/events.jsonl")):
