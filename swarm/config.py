@@ -117,6 +117,12 @@ class WorldConfig:
     """Lockstep: wall seconds the clock stands still for a lost robot with restart = "always"."""
     respawn: bool = _p(True)
     """Whether a delivered object reappears at a random free place."""
+    object_wall_clearance: float | None = _p(None, lo=0.0, hi=100.0)
+    """Least distance (m) from a randomly placed object's centre (at the start or respawned) to
+    each wall. None: the largest robot's footprint radius plus the placement margin, so that any
+    robot of the fleet has room to take the object from every side (the thesis is silent: its
+    objects are "dispersed in the environment", §7; an object 5 cm from a wall cannot be taken
+    with a gripper and ended ch7 runs at 13 pushes). 0: only the object's own radius and margin."""
     truth_every: int = _p(10, lo=1, hi=100000)
     """Publish world/truth every this many ticks."""
     snapshot_every: int = _p(100, lo=1, hi=10_000_000)

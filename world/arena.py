@@ -176,12 +176,14 @@ def wake(client: int, obj: ObjectBody) -> None:
 def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius: float,
                occupied: np.ndarray, bases: np.ndarray, avoid_bases: bool = True,
                max_tries: int = 5000, what: str = "a disc",
-               region: tuple[tuple[float, float], tuple[float, float]] | None = None
-               ) -> tuple[float, float]:
+               region: tuple[tuple[float, float], tuple[float, float]] | None = None,
+               wall_clearance: float = 0.0) -> tuple[float, float]:
     """A random (x, y) inside the walls where a disc of `radius` overlaps nothing.
 
     With `region` ((x0, y0), (x1, y1)) the centre is drawn inside that rectangle too (clipped to
     the walls), e.g. to keep objects in the part of the field the thesis puts them in (§8.6.1).
+    `wall_clearance` is the least distance of the centre from each wall (at least the disc's
+    radius plus PLACE_MARGIN), e.g. room for a robot to take an object from every side.
 
     occupied: (K, 3) discs (x, y, r) already taken by robots and objects; bases: (B, 3) discs
     (x, y, r) to keep out of when `avoid_bases` (a new object must not count as delivered).
@@ -189,14 +191,21 @@ def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius
     candidate seen and logs a warning rather than stopping the run. Raises ValueError, naming
     `what` is being placed and the arena's size, when the disc cannot fit inside the walls at all.
     """
-    hx = arena_size[0] / 2 - radius - PLACE_MARGIN
-    hy = arena_size[1] / 2 - radius - PLACE_MARGIN
+    from_wall = max(radius + PLACE_MARGIN, wall_clearance)
+    hx = arena_size[0] / 2 - from_wall
+    hy = arena_size[1] / 2 - from_wall
     if hx <= 0 or hy <= 0:
         sx, sy = arena_size
+        if wall_clearance > radius + PLACE_MARGIN:
+            raise ValueError(
+                f"{what} does not fit an arena of {sx:g} x {sy:g} m: its centre must be at least "
+                f"{from_wall:.2f} m from the walls (world.object_wall_clearance; an arena side of "
+                f"at least {2 * from_wall:.2f} m); make world.arena.size larger or the clearance "
+                f"smaller")
         raise ValueError(
             f"{what} does not fit an arena of {sx:g} x {sy:g} m: it needs a free disc of radius "
             f"{radius:.2f} m at least {PLACE_MARGIN:g} m from the walls (an arena side of at "
-            f"least {2 * (radius + PLACE_MARGIN):.2f} m); make world.arena.size larger")
+            f"least {2 * from_wall:.2f} m); make world.arena.size larger")
     x_lo, x_hi, y_lo, y_hi = -hx, hx, -hy, hy
     if region is not None:
         (x0, y0), (x1, y1) = region
@@ -230,6 +239,14 @@ def free_place(rng: np.random.Generator, arena_size: tuple[float, float], radius
 Pose = tuple[float, float, float]
 
 
+def object_wall_clearance(configured: float | None, robot_footprints: Sequence[float]) -> float:
+    """Least distance of a random object's centre from each wall (`world.object_wall_clearance`;
+    None: the largest robot footprint plus PLACE_MARGIN)."""
+    if configured is not None:
+        return configured
+    return max(robot_footprints, default=0.0) + PLACE_MARGIN
+
+
 def initial_places(scenario: Scenario, rng: np.random.Generator,
                    base_discs: np.ndarray) -> tuple[list[Pose], list[Pose]]:
     """Start poses (x, y, yaw in radians) of the robots and of the expanded objects.
@@ -255,10 +272,12 @@ def initial_places(scenario: Scenario, rng: np.random.Generator,
         yaw = math.radians(r.yaw) if r.yaw is not None else float(rng.uniform(-math.pi, math.pi))
         robots.append((x, y, yaw))
     placed: list[Pose] = []
+    clearance = object_wall_clearance(w.object_wall_clearance, foot)
     for j, (o, f) in enumerate(zip(objects, obj_foot)):
         if o.position is None:
             x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
-                              what=object_name(j, o.shape, o.width), region=o.region)
+                              what=object_name(j, o.shape, o.width), region=o.region,
+                              wall_clearance=clearance)
             occupied.append((x, y, f))
             yaw = float(rng.uniform(-math.pi, math.pi))
         else:

@@ -55,6 +55,7 @@ from world.arena import (
     free_place,
     initial_places,
     object_name,
+    object_wall_clearance,
     place_object,
     wake,
 )
@@ -338,7 +339,10 @@ class Simulation:
         x, y = free_place(self._rng, self.scenario.world.arena.size, obj.footprint,
                           np.array(occupied), self._base_discs,
                           what=object_name(j, obj.shape, obj.width),
-                          region=self._object_cfgs[j].region)
+                          region=self._object_cfgs[j].region,
+                          wall_clearance=object_wall_clearance(
+                              self.scenario.world.object_wall_clearance,
+                              [r.geom.footprint for r in self._robots]))
         yaw = float(self._rng.uniform(-math.pi, math.pi))
         place_object(self._client, obj, (x, y), yaw)
         self._obj_pos[j] = (x, y, obj.rest_z)

@@ -7,6 +7,7 @@ import pytest
 
 from swarm.config import ObjectConfig, from_dict
 from world.arena import PLACE_MARGIN, expand_objects, free_place, initial_places
+from world.body import geometry
 
 
 def test_free_place_avoids_discs_bases_and_walls():
@@ -73,3 +74,30 @@ def test_initial_places_use_the_object_region():
                                                                            [2.0, -1.0]]}]}})
     _, objects = initial_places(sc, np.random.default_rng(0), np.zeros((0, 3)))
     assert all(-2.0 <= x <= 2.0 and -3.0 <= y <= -1.0 for x, y, _ in objects)
+
+
+@pytest.mark.parametrize("configured", [None, 0.0, 0.8])
+def test_random_objects_leave_a_robot_room_at_the_walls(configured):
+    # an object 5 cm from a wall cannot be taken with a gripper (it ended ch7 runs at 13 pushes):
+    # by default random objects keep the largest robot's footprint (+ margin) from every wall
+    world = {"arena": {"size": [3.0, 3.0]}, "objects": [{"count": 12, "width": 0.12}]}
+    if configured is not None:
+        world["object_wall_clearance"] = configured
+    sc = from_dict({"robots": [{"id": "r1", "position": [0.0, 0.0]}], "world": world})
+    foot = geometry(sc.robots[0].morphology, sc.world.arena.floor_friction).footprint
+    want = foot + PLACE_MARGIN if configured is None else max(configured, 0.06 + PLACE_MARGIN)
+    near = []
+    for seed in range(20):
+        _, objects = initial_places(sc, np.random.default_rng(seed), np.zeros((0, 3)))
+        near.append(min(1.5 - max(abs(x), abs(y)) for x, y, _ in objects))
+    assert min(near) >= want - 1e-9
+    assert min(near) < want + 0.1  # the bound is reached, not far inside
+
+
+def test_a_clearance_the_arena_cannot_hold_is_named():
+    sc = from_dict({"robots": [{"id": "r1", "position": [0.0, 0.0]}],
+                    "world": {"arena": {"size": [1.5, 1.5]}, "object_wall_clearance": 0.8,
+                              "objects": [{"width": 0.12}]}})
+    with pytest.raises(ValueError, match=r"object 0 .*at least 0\.80 m from the walls "
+                                         r"\(world\.object_wall_clearance"):
+        initial_places(sc, np.random.default_rng(0), np.zeros((0, 3)))

@@ -42,6 +42,27 @@ def test_pushed_object_is_delivered_by_the_pusher_and_respawns(make_sim, drive):
     assert sim.perceptions()["b"].events == ()
 
 
+def test_a_respawned_object_leaves_a_robot_room_at_the_walls(make_sim, drive):
+    # respawns keep the largest robot's footprint (+ margin) from every wall, so that it can be
+    # taken again (world.object_wall_clearance); in a 3 x 3 m arena a respawn without it lands
+    # in that band 4 times in 10
+    from world.arena import PLACE_MARGIN
+
+    near = []
+    for seed in range(8):
+        sim = make_sim([{"id": "b", "position": [-0.6, 0.0], "yaw": 0.0}],
+                       objects=[{"shape": "cylinder", "width": 0.12, "mass": 1.0,
+                                 "position": [-0.6 + FRONT + 0.07, 0.0]}],
+                       bases=[{"id": "y", "position": [0.4, 0.0], "radius": 0.3}],
+                       seed=seed, arena={"size": [3.0, 3.0]})
+        ev = drive(sim, 60, {"b": Command(0, motor=(1.0, 0.0))})
+        assert "respawned" in [e.kind for e in ev]
+        o = sim.truth().objects[0]
+        near.append(1.5 - max(abs(o.x), abs(o.y)))
+        foot = sim._robots[0].geom.footprint
+    assert min(near) >= foot + PLACE_MARGIN - 0.01
+
+
 def test_held_object_delivered_is_released(make_sim, drive):
     sim = _pusher_scene(make_sim)
     drive(sim, 1, {"b": Command(0, grip=True)})
