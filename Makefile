@@ -7,6 +7,8 @@ TEST_STAMP := $(VENV)/.installed-test
 export OMP_NUM_THREADS=1
 export OPENBLAS_NUM_THREADS=1
 export MKL_NUM_THREADS=1
+# pytest workers (pytest-xdist); each test file runs whole in one worker
+JOBS ?= 2
 
 .PHONY: demo test lint bench clean
 
@@ -27,7 +29,7 @@ demo: $(STAMP)
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests
-	$(BIN)/python -m pytest -q --durations=20
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadfile --durations=20
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests
