@@ -56,6 +56,7 @@ class Abstraction:
         self._tree: cKDTree | None = None
         self._tree_dead = 0
         self._slot: dict[int, int] = {}
+        self._ordered = True  # _ids[:_used] strictly increasing (ids arrive in order)
         self._size: dict[int, int] = {}  # region -> number of stored observations
         self._next_region = 0
         self.rebuilds = 0
@@ -108,6 +109,8 @@ class Abstraction:
         if self._used == len(self._lab):
             self._make_room()
         k = self._used
+        if k and id_ <= self._ids[k - 1]:
+            self._ordered = False
         self._pts[k], self._lab[k], self._alive[k], self._ids[k] = p, region, True, id_
         self._used += 1
         self._slot[id_] = k
@@ -135,9 +138,21 @@ class Abstraction:
         return int(self._lab[self._slot[id_]])
 
     def regions_of(self, ids: Iterable[int]) -> np.ndarray:
-        """Labels of stored observations."""
+        """Labels of stored observations (KeyError for an id not stored)."""
+        return self._lab[self._slots(ids)]
+
+    def _slots(self, ids: Iterable[int]) -> np.ndarray:
+        """Slots of stored ids: a binary search while ids arrived in order (the hot path of
+        every heuristic), else one dictionary lookup each; KeyError for an id not stored."""
+        if not isinstance(ids, np.ndarray):
+            ids = list(ids)
+        ids = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if self._ordered and self._used and len(ids):
+            k = np.minimum(np.searchsorted(self._ids[:self._used], ids), self._used - 1)
+            if np.array_equal(self._ids[k], ids) and self._alive[k].all():
+                return k
         slot = self._slot
-        return self._lab[np.fromiter((slot[int(i)] for i in ids), dtype=np.int64)]
+        return np.fromiter((slot[int(i)] for i in ids), dtype=np.int64, count=len(ids))
 
     def members(self, region: int) -> np.ndarray:
         """Ids of the stored observations labelled `region`, ascending."""
@@ -230,10 +245,13 @@ class Abstraction:
         allg = np.concatenate(groups)
         if len(np.unique(allg)) != len(allg):
             raise StrategyError("split groups overlap")
-        if any(int(i) not in self._slot for i in allg) or np.any(self.regions_of(allg) != region):
+        try:
+            gslots = self._slots(allg)
+        except KeyError:
+            gslots = None
+        if gslots is None or np.any(self._lab[gslots] != region):
             raise StrategyError(f"split groups must hold only members of region {region}")
         new = [self.new_region() for _ in groups]
-        gslots = np.fromiter((self._slot[int(i)] for i in allg), dtype=np.int64)
         glabels = np.repeat(np.asarray(new, dtype=np.int64), [len(g) for g in groups])
         used = np.arange(self._used)
         member_slots = used[self._alive[:self._used] & (self._lab[:self._used] == region)]
@@ -271,6 +289,7 @@ class Abstraction:
         self._tree_dead = 0
         self._tree = cKDTree(self._pts[:n]) if n else None
         self._slot = dict(zip(self._ids[:n].tolist(), range(n)))
+        self._ordered = bool(np.all(np.diff(self._ids[:n]) > 0))
         self.rebuilds += 1
 
     def _make_room(self) -> None:
@@ -301,6 +320,7 @@ class Abstraction:
         self._tree_dead = 0
         self._tree = cKDTree(self._pts[:n]) if n else None
         self._slot = dict(zip(ids.tolist(), range(n)))
+        self._ordered = bool(np.all(np.diff(ids) > 0))
         vals, counts = np.unique(np.asarray(labels, dtype=np.int64), return_counts=True)
         self._size = dict(zip(vals.tolist(), counts.tolist()))
         self._next_region = max(int(next_region), int(vals.max()) + 1 if n else 0)

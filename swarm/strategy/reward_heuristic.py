@@ -54,14 +54,25 @@ def find_switch(rates: np.ndarray, theta_rv: float, theta_l: int,
     m = len(rates)
     if m < 2 * (theta_l + 1):
         return None
-    prefix = max(c for c in range(1, m + 1) if np.var(rates[:c]) <= eps)
-    suffix = max(c for c in range(1, m + 1) if np.var(rates[m - c:]) <= eps)
+    prefix = _longest_quiet(rates, eps)
+    suffix = _longest_quiet(rates[::-1], eps)
     found = []  # (length of the quiet part, cut)
     if theta_l < prefix < m - theta_l and np.var(rates[prefix:]) > theta_rv:
         found.append((prefix, prefix))
     if theta_l < suffix < m - theta_l and np.var(rates[:m - suffix]) > theta_rv:
         found.append((suffix, m - suffix))
     return max(found)[1] if found else None
+
+
+def _longest_quiet(rates: np.ndarray, eps: float) -> int:
+    """The largest c with Var(rates[:c]) <= eps (c = 1 always qualifies): the population
+    variances of every prefix at once, from running sums of the rates shifted by the first one
+    (shifting keeps the sums small, so the one-pass formula loses no precision here)."""
+    x = rates - rates[0]
+    c = np.arange(1, len(x) + 1)
+    mean = np.cumsum(x) / c
+    var = np.maximum(np.cumsum(x * x) / c - mean * mean, 0.0)
+    return int(np.flatnonzero(var <= eps)[-1]) + 1
 
 
 class RewardHeuristic:

@@ -52,7 +52,8 @@ def trace_values(model: RegionModel, traces: np.ndarray) -> np.ndarray:
     d, r, rho, _ = model.experience.outcomes(traces)
     succ = model.abstraction.regions_of(traces + 1)
     values, init = model.sweeping.values, model.sweeping.initial_q
-    v = np.fromiter((values.get(int(s2), init) for s2 in succ), dtype=float, count=len(succ))
+    regions, where = np.unique(succ, return_inverse=True)
+    v = np.array([values.get(int(s2), init) for s2 in regions], dtype=float)[where]
     beta = model.smdp.beta
     g = np.exp(-beta * np.asarray(d, dtype=float))
     return g * (np.asarray(r, dtype=float) + v) + (1.0 - g) / beta * np.asarray(rho, dtype=float)
