@@ -7,7 +7,7 @@ TEST_STAMP := $(VENV)/.installed-test
 export OMP_NUM_THREADS=1
 export OPENBLAS_NUM_THREADS=1
 export MKL_NUM_THREADS=1
-# pytest workers (pytest-xdist); each test file runs whole in one worker
+# pytest workers (pytest-xdist); tests/conftest.py orders and groups the tests
 JOBS ?= 2
 
 .PHONY: demo test lint bench clean
@@ -29,7 +29,7 @@ demo: $(STAMP)
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests
-	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadfile --durations=20
+	$(BIN)/python -m pytest -q -n $(JOBS) --dist loadgroup --durations=20
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests

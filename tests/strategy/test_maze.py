@@ -99,6 +99,7 @@ def test_fine_abstraction_learns_a_shortest_path_in_both_mazes():
             assert strategy.n_regions <= len(maze.free)
 
 
+@pytest.mark.timeout(900)  # 90 s quiet, past pytest's 300 s on 2 busy cores
 @pytest.mark.parametrize("size, max_steps, seeds, at_least",
                          [((6, 5, 2), 200, 8, 7), ((10, 8, 3), 300, 16, 10)])
 def test_thesis_heuristics_learn_a_shortest_path_in_most_runs(size, max_steps, seeds, at_least):
