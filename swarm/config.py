@@ -123,6 +123,13 @@ class WorldConfig:
     robot of the fleet has room to take the object from every side (the thesis is silent: its
     objects are "dispersed in the environment", §7; an object 5 cm from a wall cannot be taken
     with a gripper and ended ch7 runs at 13 pushes). 0: only the object's own radius and margin."""
+    wall_reset_seconds: float | None = _p(None, lo=0.1, hi=1e9)
+    """An object not held that has lain this many simulated seconds with its centre within
+    object_wall_clearance of a wall is put at a new free place (event "respawned", detail
+    from_wall = 1), as an experimenter would put it back; None: never. The thesis is silent. A
+    robot that can only push (§7.3's learned skills steer speed and turn rate, no gripper)
+    cannot get an object off a wall: in ch7 seed 1 the learned robot pushed it to the east wall
+    after 2,450 s and slid it along the wall for the remaining 1,550 s of the run."""
     truth_every: int = _p(10, lo=1, hi=100000)
     """Publish world/truth every this many ticks."""
     snapshot_every: int = _p(100, lo=1, hi=10_000_000)

@@ -32,6 +32,14 @@ def containing_base(object_xy: np.ndarray, base_xy: np.ndarray, base_radius: np.
     return out
 
 
+def near_wall(object_xy: np.ndarray, arena_size: tuple[float, float], band: float) -> np.ndarray:
+    """For each object (M, 2), whether its centre is closer than `band` to a wall of the arena
+    (inner size `arena_size`, centred on the origin)."""
+    object_xy = np.asarray(object_xy, dtype=float).reshape(-1, 2)
+    half = np.asarray(arena_size, dtype=float) / 2
+    return (half[None, :] - np.abs(object_xy)).min(axis=1, initial=np.inf) < band
+
+
 def entries(previous: np.ndarray, current: np.ndarray) -> np.ndarray:
     """Indices of objects that entered a base this tick: inside one now, and not the same one
     before."""

@@ -126,6 +126,7 @@ class Simulation:
         self._cmds = [Command(tick=0) for _ in self.robot_ids]
         self._bumper = [False] * len(self._robots)
         self._last_toucher = [-1] * len(self._objects)
+        self._wall_time = np.zeros(len(self._objects))  # s each object has lain at a wall
         self._pending: list[list[WorldEvent]] = [[] for _ in self.robot_ids]
         self.tick = 0
         self._read_state()
@@ -222,6 +223,7 @@ class Simulation:
         self._contacts()
         self._check_grasps(event)
         self._deliveries(event)
+        self._wall_resets(event)
         for e in events:
             if e.robot:
                 queue = self._pending[self._index[e.robot]]
@@ -331,6 +333,23 @@ class Simulation:
                 event("respawned", -1, int(j), detail={"x": x, "y": y})
         self._in_base = now
 
+    def _wall_resets(self, event) -> None:
+        """Objects left at a wall for `world.wall_reset_seconds` are put at a new free place."""
+        w = self.scenario.world
+        if w.wall_reset_seconds is None or not self._objects:
+            return
+        band = object_wall_clearance(w.object_wall_clearance, [r.geom.footprint for r in self._robots])
+        held = np.zeros(len(self._objects), dtype=bool)
+        held[list(self._held_ids())] = True
+        at = rules.near_wall(self._obj_pos[:, :2], w.arena.size, band) & ~held
+        self._wall_time = np.where(at, self._wall_time + self.control_period, 0.0)
+        for j in np.flatnonzero(self._wall_time >= w.wall_reset_seconds - 1e-9):
+            x, y = self._respawn(int(j))
+            self._wall_time[j] = 0.0
+            self._last_toucher[j] = -1
+            self._in_base[j] = -1
+            event("respawned", -1, int(j), detail={"x": x, "y": y, "from_wall": 1.0})
+
     def _respawn(self, j: int) -> tuple[float, float]:
         obj = self._objects[j]
         occupied = [(*self._rob_pos[i, :2], r.geom.footprint) for i, r in enumerate(self._robots)]
@@ -372,6 +391,7 @@ class Simulation:
         return {"tick": self.tick, "robots": robots,
                 "objects": [body_state(o.body) for o in self._objects],
                 "last_toucher": list(self._last_toucher), "in_base": self._in_base.tolist(),
+                "wall_time": self._wall_time.tolist(),
                 "rng": self._rng.bit_generator.state}
 
     def restore(self, snap: dict) -> None:
@@ -402,6 +422,7 @@ class Simulation:
             grip.state = rs["gripper"]
         self._last_toucher = [int(v) for v in snap["last_toucher"]]
         self._in_base = np.asarray(snap["in_base"], dtype=self._in_base.dtype)
+        self._wall_time = np.asarray(snap.get("wall_time", np.zeros(len(self._objects))), dtype=float)
         self._rng.bit_generator.state = snap["rng"]
         self.tick = int(snap["tick"])
         self._pending = [[] for _ in self.robot_ids]

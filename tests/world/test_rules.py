@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from world.rules import containing_base, entries
+from world.rules import containing_base, entries, near_wall
 
 
 def test_containing_base_first_in_config_order_and_strict_radius():
@@ -25,3 +25,9 @@ def test_only_entries_count():
     now = np.array([0, 0, -1, -1, 0])
     # object 0 entered base 0, object 1 stayed, 2 left, 3 outside, 4 moved from base 1 to 0
     assert entries(prev, now).tolist() == [0, 4]
+
+
+def test_near_wall_measures_the_centre_to_the_closest_wall():
+    xy = np.array([[0.0, 0.0], [2.7, 0.0], [0.0, -2.8], [2.5, 2.5], [-2.95, 2.95]])
+    assert near_wall(xy, (6.0, 6.0), 0.31).tolist() == [False, True, True, False, True]
+    assert near_wall(np.zeros((0, 2)), (6.0, 6.0), 1.0).tolist() == []

@@ -63,6 +63,36 @@ def test_a_respawned_object_leaves_a_robot_room_at_the_walls(make_sim, drive):
     assert min(near) >= foot + PLACE_MARGIN - 0.01
 
 
+def test_an_object_left_at_a_wall_is_put_back_after_wall_reset_seconds(make_sim, drive):
+    # world.wall_reset_seconds: an object lying (not held) within the clearance of a wall for
+    # that long gets a new free place, as an experimenter would put it back
+    objects = [{"shape": "cylinder", "width": 0.12, "position": [2.85, 0.0]},
+               {"shape": "cylinder", "width": 0.12, "position": [0.0, 1.0]}]
+    robots = [{"id": "b", "position": [-1.0, -1.0], "yaw": 0.0}]
+    sim = make_sim(robots, objects=objects, arena={"size": [6.0, 6.0]}, wall_reset_seconds=5.0)
+    ev = drive(sim, 49)
+    assert ev == []
+    snap = sim.snapshot()
+    ev = drive(sim, 1)
+    assert [(e.kind, e.object, e.detail.get("from_wall")) for e in ev] == [("respawned", 0, 1.0)]
+    o = sim.truth().objects[0]
+    assert 3.0 - max(abs(o.x), abs(o.y)) >= sim._robots[0].geom.footprint + 0.05 - 0.01
+    assert (o.x, o.y) == pytest.approx((ev[0].detail["x"], ev[0].detail["y"]), abs=0.01)
+    assert drive(sim, 60) == []  # the object in the middle stays
+    # the timer is part of the world's state: a restored world resets on the same tick
+    sim.restore(snap)
+    assert [e.kind for e in drive(sim, 1)] == ["respawned"]
+    # off by default
+    sim = make_sim(robots, objects=objects, arena={"size": [6.0, 6.0]})
+    assert drive(sim, 100) == []
+    # an object held in the jaws at a wall stays where it is
+    sim = make_sim([{"id": "b", "position": [2.3, 0.0], "yaw": 0.0}],
+                   objects=[{"shape": "cylinder", "width": 0.12, "position": [2.3 + FRONT + 0.07, 0.0]}],
+                   arena={"size": [6.0, 6.0]}, wall_reset_seconds=5.0)
+    ev = drive(sim, 100, {"b": Command(0, grip=True)})
+    assert [e.kind for e in ev] == ["picked"] and sim.perceptions()["b"].self_state.holding == 0
+
+
 def test_held_object_delivered_is_released(make_sim, drive):
     sim = _pusher_scene(make_sim)
     drive(sim, 1, {"b": Command(0, grip=True)})
