@@ -540,6 +540,9 @@ def experiment_run(
     shared_dir: Annotated[bool, typer.Option(
         help="With --executor dask: the workers see --out at the same path (no copying back).")]
     = False,
+    mixed_code: Annotated[bool, typer.Option(
+        help="Resume an experiment directory that other code (another commit or other "
+             "uncommitted changes) started; the record then says so.")] = False,
 ) -> None:
     """Run every (condition, seed) as a lockstep run, then write the report. Resumable."""
     from rich.console import Console
@@ -594,11 +597,12 @@ def experiment_run(
 
             try:
                 results = dask_executor.run_experiment(exp, out_dir, n_jobs, on_result, condition,
-                                                       engine, scheduler, shared_dir)
+                                                       engine, scheduler, shared_dir, mixed_code)
             except OSError as e:  # the scheduler cannot be reached
                 raise SwarmError(f"--scheduler {scheduler}: {e}") from None
         else:
-            results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition, engine)
+            results = runner.run_experiment(exp, out_dir, n_jobs, on_result, condition, engine,
+                                            mixed_code)
     ran = sum(r.status == "ok" for r in results)
     done = sum(r.status == "done" for r in results)
     console.print(f"{exp.name}: {ran} runs made now, {done} finished earlier, "

@@ -85,11 +85,12 @@ def _client(scheduler: str | None, jobs: int):
 def run_experiment(exp: Experiment, out: Path, jobs: int,
                    on_result: Callable[[RunResult], None] | None = None,
                    conditions: Sequence[str] | None = None, engine: str | None = None,
-                   scheduler: str | None = None, shared_dir: bool = False) -> list[RunResult]:
+                   scheduler: str | None = None, shared_dir: bool = False,
+                   mixed_code: bool = False) -> list[RunResult]:
     """As runner.run_experiment, with the runs on a Dask cluster; results in plan order."""
     from distributed import as_completed
 
-    specs, results, todo = runner.plan(exp, out, conditions, on_result)
+    specs, results, todo = runner.plan(exp, out, conditions, on_result, mixed_code)
     if not todo:
         return [results[rs] for rs in specs]
     client, cluster = _client(scheduler, jobs)

@@ -277,10 +277,19 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
     lines = [f"# Experiment {rec['name']}", ""]
     if rec.get("description"):
         lines += [rec["description"], ""]
+    engines = sorted({r["summary"].get("engine", "fleet") for c in conds.values() for r in c["runs"]})
+    how = {"inproc": "the world and every robot in one process (the fleet's events)",
+           "fleet": "every robot its own process"}
+    ran = "; ".join(how.get(e, e) for e in engines) or "no run finished"
+    code = rec.get("code")
+    code_text = (f" Code: `{code['commit'][:10]}`" + (f" with uncommitted changes `{code['changes']}`"
+                                                 if code.get("changes") else "")
+            + (" (resumed with other code: --mixed-code)" if code.get("mixed") else "") + "."
+            if code else "")
     lines += [
         f"Scenario `{Path(rec['scenario']).name}`, seeds {_seed_text(rec['seeds'])}, stop rule: "
-        f"{stop}; lockstep, every robot its own process. Means over seeds with 95 % Student-t "
-        "confidence intervals in brackets; comparisons by Welch's t-test.", "",
+        f"{stop}; lockstep, {ran}. Means over seeds with 95 % Student-t "
+        f"confidence intervals in brackets; comparisons by Welch's t-test.{code_text}", "",
         "| condition | overrides | finished | failed | not run |", "|---|---|---:|---:|---:|"]
     for cond, c in conds.items():
         ov = ", ".join(f"`{k_} = {json.dumps(v)}`" for k_, v in rec["conditions"][cond].items())

@@ -9,10 +9,16 @@ stopped. A run that fails keeps its directory and logs, gets a `failed.json` nam
 code and the last line it printed, and is shown in the report; the next `run` of the directory
 tries it again after moving the failed attempt aside (`seed-<seed>.failed-<k>`), so nothing
 is lost.
+
+The experiment record names the code that made its runs (`code`: the git commit of the checkout
+the package runs from and a hash of its uncommitted changes to swarm/, world/ and configs/), and
+a resumed experiment whose code differs is refused (`mixed_code` allows it), so the runs of one
+report never silently come from two versions of the system.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import subprocess
@@ -61,6 +67,28 @@ def is_finished(run_dir: Path) -> bool:
         return False
 
 
+def code_version() -> dict | None:
+    """{"commit", "changes"} of the git checkout this package runs from (changes: a hash of the
+    uncommitted diff of swarm/, world/ and configs/, None when clean); None outside a checkout."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists():
+        return None
+    try:
+        def git(*args: str) -> bytes:
+            return subprocess.run(["git", "-C", str(root), *args], capture_output=True,
+                                  check=True, timeout=30).stdout
+
+        commit = git("rev-parse", "HEAD").decode().strip()
+        diff = git("diff", "HEAD", "--", "swarm", "world", "configs")
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return {"commit": commit, "changes": hashlib.sha1(diff).hexdigest()[:12] if diff else None}
+
+
+def _code_name(code: dict) -> str:
+    return code["commit"][:10] + (f" + changes {code['changes']}" if code.get("changes") else "")
+
+
 def experiment_record(exp: Experiment) -> dict:
     """What `report` needs to rebuild everything from the output directory alone."""
     return {
@@ -74,24 +102,34 @@ def experiment_record(exp: Experiment) -> dict:
     }
 
 
-def prepare(exp: Experiment, out: Path) -> list[RunSpec]:
-    """Write the experiment record and each condition's scenario; the runs to consider."""
+def prepare(exp: Experiment, out: Path, mixed_code: bool = False) -> list[RunSpec]:
+    """Write the experiment record and each condition's scenario; the runs to consider. An
+    experiment directory made by other code is refused unless `mixed_code`."""
+    from swarm.errors import ConfigError
+
     (out / "scenarios").mkdir(parents=True, exist_ok=True)
     record = out / "experiment.json"
+    code = code_version()
     if record.exists():
         old = json.loads(record.read_text())
         old_seeds = set(old.get("seeds", []))
         # more seeds may be added to an experiment directory; conditions must stay the same
         if old.get("conditions") != {c.name: c.overrides for c in exp.conditions}:
-            from swarm.errors import ConfigError
-
             raise ConfigError(f"{out} holds experiment {old.get('name')!r} with other conditions; "
                               "use another --out")
+        made_by = old.get("code")
+        if made_by is not None and code is not None and made_by != code and not mixed_code:
+            raise ConfigError(f"{out} was made by code {_code_name(made_by)}, this is "
+                              f"{_code_name(code)}: finish it with that code (e.g. a git worktree "
+                              "of that commit), use another --out, or pass --mixed-code")
+        if mixed_code and made_by is not None and made_by != code:
+            code = {**(code or {}), "mixed": True}
         exp_seeds = sorted(old_seeds | set(exp.seeds))
     else:
         exp_seeds = list(exp.seeds)
     data = experiment_record(exp)
     data["seeds"] = exp_seeds
+    data["code"] = code
     record.write_text(json.dumps(data, indent=2))
     scenarios = {}
     for c in exp.conditions:
@@ -162,11 +200,11 @@ def record_failure(rs: RunSpec, exit_code: int, last_line: str) -> None:
 
 
 def plan(exp: Experiment, out: Path, conditions: Sequence[str] | None = None,
-         on_result: Callable[[RunResult], None] | None = None
+         on_result: Callable[[RunResult], None] | None = None, mixed_code: bool = False
          ) -> tuple[list[RunSpec], dict[RunSpec, RunResult], list[RunSpec]]:
     """(the runs to consider, the finished ones as "done" results, the ones still to make);
     `on_result` hears of each finished one. Shared by the local and the Dask executor."""
-    specs = prepare(exp, out)
+    specs = prepare(exp, out, mixed_code)
     if conditions:
         specs = [rs for rs in specs if rs.condition in set(conditions)]
     results: dict[RunSpec, RunResult] = {}
@@ -184,11 +222,11 @@ def plan(exp: Experiment, out: Path, conditions: Sequence[str] | None = None,
 def run_experiment(exp: Experiment, out: Path, jobs: int,
                    on_result: Callable[[RunResult], None] | None = None,
                    conditions: Sequence[str] | None = None,
-                   engine: str | None = None) -> list[RunResult]:
+                   engine: str | None = None, mixed_code: bool = False) -> list[RunResult]:
     """Run what is not finished yet, at most `jobs` at a time; results in plan order. With
     `conditions`, only the runs of those conditions (the others stay "not run"); `engine`
-    overrides the experiment's."""
-    specs, results, todo = plan(exp, out, conditions, on_result)
+    overrides the experiment's; `mixed_code` resumes a directory made by other code."""
+    specs, results, todo = plan(exp, out, conditions, on_result, mixed_code)
     lock = threading.Lock()
 
     def work(rs: RunSpec) -> None:

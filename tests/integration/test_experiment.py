@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from swarm.experiment.runner import code_version
 from tests.integration.conftest import CONFIGS, pids, swarm, swarm_bg, wait_gone
 
 pytestmark = pytest.mark.integration
@@ -62,6 +63,23 @@ compare = ["fast", "slow"]
     assert again.returncode == 0, again.stderr
     assert "0 runs made now, 4 finished earlier, 0 failed" in again.stdout
     assert {p: p.stat().st_mtime_ns for p in out.glob("runs/*/*/events.jsonl")} == stamp
+
+    # the record names the code that made the runs; other code does not resume it silently
+    code = code_version()
+    if code is None:
+        pytest.skip("not a git checkout: the code check has nothing to compare")
+    record = json.loads((out / "experiment.json").read_text())
+    assert record["code"] == code and f"Code: `{code['commit'][:10]}`" in (out / "report.md").read_text()
+    record["code"] = {"commit": "0" * 40, "changes": None}
+    (out / "experiment.json").write_text(json.dumps(record))
+    refused = swarm("experiment", "run", str(exp), "--out", str(out))
+    assert refused.returncode == 2 and refused.stdout.strip() == ""
+    assert refused.stderr.strip().splitlines() == [refused.stderr.strip()]
+    assert "was made by code 0000000000" in refused.stderr and "--mixed-code" in refused.stderr
+    mixed = swarm("experiment", "run", str(exp), "--out", str(out), "--mixed-code")
+    assert mixed.returncode == 0 and "0 runs made now, 4 finished earlier" in mixed.stdout
+    assert json.loads((out / "experiment.json").read_text())["code"]["mixed"] is True
+    assert "--mixed-code" in (out / "report.md").read_text()
 
 
 def _children(pid: int) -> list[int]:
