@@ -77,8 +77,9 @@ class LearningController:
         self.obs_dim = 4 if self.drive == "push" else 3
         self.learned = LearnedSkills(robot) if robot.skills == "learned" else None
         self.skills = [] if self.learned else manual_skills(robot, self.base_ids)
-        # one drive per robot in the shipped scenarios: one strategy (none until there are actions)
-        self.strategies = [] if self.learned else [Strategy(self.obs_dim, len(self.skills), robot.strategy)]
+        # one drive per robot in the shipped scenarios: one strategy; with learned skills it has
+        # no actions until the skill layer announces its first skills (§6.1.1)
+        self.strategies = [Strategy(self.obs_dim, len(self.skills), robot.strategy)]
         self._action: int | None = None
         self._r = 0.0
         self._rho_integral = 0.0
@@ -123,8 +124,7 @@ class LearningController:
         return self._state
 
     def status_extra(self) -> dict[str, float]:
-        st = self.strategies[0].status() if self.strategies else {"regions": 0.0, "experience": 0.0}
-        out = {**st, "action": float(-1 if self._action is None else self._action)}
+        out = {**self.strategies[0].status(), "action": float(-1 if self._action is None else self._action)}
         if self.learned:
             out.update(self.learned.status())
         if self.imitator:
@@ -232,10 +232,7 @@ class LearningController:
         new = learned.new_actions()
         if new:
             self.skills.extend(new)
-            if self.strategies:
-                self.strategies[0].add_actions(len(new))
-            else:
-                self.strategies = [Strategy(self.obs_dim, len(self.skills), self.robot.strategy)]
+            self.strategies[0].add_actions(len(new))
         if self.skills and learned.done_exploring(p.t):
             learned.exploit()
         self._state = "explore"
@@ -260,6 +257,8 @@ class LearningController:
         if self.learned is not None and "skill_layer" in data:
             self.learned.restore(data["skill_layer"])
             self.skills = self.learned.actions()
+        if not self.strategies:  # saved while exploring by code that made the strategy later
+            self.strategies = [Strategy(self.obs_dim, len(self.skills), self.robot.strategy)]
         if self.imitator is not None and "imitation" in data:
             self.imitator.restore(data["imitation"])
         if self.affordances is not None and "affordances" in data:

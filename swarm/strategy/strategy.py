@@ -54,8 +54,8 @@ class Strategy:
 
     def __init__(self, obs_dim: int, n_actions: int, config: StrategyConfig | None = None,
                  heuristics: Sequence[Heuristic] | None = None) -> None:
-        if obs_dim < 1 or n_actions < 1:
-            raise StrategyError(f"need obs_dim >= 1 and n_actions >= 1, got {obs_dim}, {n_actions}")
+        if obs_dim < 1 or n_actions < 0:
+            raise StrategyError(f"need obs_dim >= 1 and n_actions >= 0, got {obs_dim}, {n_actions}")
         self.config = config or StrategyConfig()
         if self.config.observation_scale is not None and len(self.config.observation_scale) != obs_dim:
             raise StrategyError(f"strategy.observation_scale has {len(self.config.observation_scale)} "
@@ -213,7 +213,10 @@ class Strategy:
     def act(self, observation: np.ndarray, rng: np.random.Generator) -> int:
         """The action to execute at o: pi(xi(o)) or, with P_f of Fig. 5.4, another one (§5.7).
 
-        Ties in pi (Eq. 5.16) are broken at random with `rng`."""
+        Ties in pi (Eq. 5.16) are broken at random with `rng`. A strategy made before its skills
+        (n_actions = 0, §6.1.1's exploration) has nothing to choose yet: StrategyError."""
+        if self.n_actions == 0:
+            raise StrategyError("no actions yet: the skill layer has announced no skill")
         s = self.region(observation)
         self._acts += 1
         if s is None:

@@ -150,3 +150,16 @@ def test_status_and_growing_action_set():
     s.add_actions(2)
     assert s.n_actions == 4 and len(s.model.sweeping.q_values(0 if s.n_regions == 1 else
                                                            s.model.abstraction.regions[0])) == 4
+
+
+def test_a_strategy_made_before_its_skills_waits_for_actions():
+    # §6.1.1: a robot with learned skills has its strategy from the start, with no actions
+    s = Strategy(2, 0)
+    with pytest.raises(StrategyError, match="no actions yet"):
+        s.act(np.zeros(2), np.random.default_rng(0))
+    assert s.status()["regions"] == 0.0
+    s = Strategy.from_dict(s.to_dict())
+    s.add_actions(2)
+    assert s.n_actions == 2 and s.act(np.zeros(2), np.random.default_rng(0)) in (0, 1)
+    with pytest.raises(StrategyError, match="n_actions >= 0"):
+        Strategy(2, -1)
