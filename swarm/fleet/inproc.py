@@ -178,9 +178,12 @@ def _write_summary(rd: Path, scenario: Scenario, seed: int, out: InprocRun, wall
     """summary.json with the fields a fleet's has (swarm/fleet/summary.py); the process-only
     ones are empty."""
     per_base = {b.id: 0 for b in scenario.world.bases}
-    for e in out.deliveries():
-        per_base[e.base] = per_base.get(e.base, 0) + 1
     ids = list(out.robots)
+    per_robot = dict.fromkeys(ids, 0)
+    for e in out.deliveries():  # the world's events, as the fleet's supervisor counts them
+        per_base[e.base] = per_base.get(e.base, 0) + 1
+        if e.robot in per_robot:
+            per_robot[e.robot] += 1
     summary = {
         "scenario": scenario.scenario.name, "seed": seed, "clock": scenario.world.clock,
         "engine": "inproc", "completed": not out.interrupted, "interrupted": out.interrupted,
@@ -189,7 +192,7 @@ def _write_summary(rd: Path, scenario: Scenario, seed: int, out: InprocRun, wall
         "wall_seconds": round(wall, 3),
         "rtf": round(out.sim_seconds / wall, 3) if wall > 0 else 0.0,
         "deliveries": {"total": sum(per_base.values()),
-                       "per_robot": {r: out.robots[r].deliveries for r in ids},
+                       "per_robot": per_robot,
                        "per_base": per_base},
         "late_commands": {"total": 0, "per_robot": dict.fromkeys(ids, 0)},
         "dropped_messages": {"world": 0, "unknown_robot_cmds": 0, "future_tick_cmds": 0,

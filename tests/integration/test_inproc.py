@@ -28,13 +28,13 @@ def _knowledge(rd) -> dict:
     return {p.name: json.loads(p.read_text()) for p in sorted((rd / "knowledge").glob("*.json"))}
 
 
-def _both(tmp_path, config, seconds: float) -> tuple:
+def _both(tmp_path, config, seconds: float, *more: str) -> tuple:
     fleet, mine = tmp_path / "fleet", tmp_path / "inproc"
     r = swarm("up", str(config), "--seed", "4", "--sim-seconds", str(seconds), "--run-dir",
-              str(fleet), "--quiet", timeout=400)
+              str(fleet), "--quiet", *more, timeout=400)
     assert r.returncode == 0, r.stdout + r.stderr
     r = swarm("up", str(config), "--seed", "4", "--sim-seconds", str(seconds), "--run-dir",
-              str(mine), "--engine", "inproc", timeout=400)
+              str(mine), "--engine", "inproc", *more, timeout=400)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "run completed" in r.stdout
     return fleet, mine
@@ -72,6 +72,15 @@ def test_learning_and_imitating_ctf3_inproc_equals_the_fleet(tmp_path):
     _same_run(fleet, mine)
     k = _knowledge(mine)["r1.json"]["controller"]
     assert k["strategies"][0]["labels"] and "imitation" in k
+
+
+def test_a_run_stopped_by_its_episodes_counts_the_last_delivery_as_the_fleet_does(tmp_path):
+    # the run ends on the tick of the robot's last delivery, before the robot has seen it: the
+    # summary counts the world's events (it counted the robot's own, one short)
+    fleet, mine = _both(tmp_path, CONFIGS / "ctf1.toml", 300.0, "--episodes", "3")
+    assert summary(fleet)["deliveries"] == summary(mine)["deliveries"] == {
+        "total": 3, "per_robot": {"r1": 3}, "per_base": {"yellow": 3}}
+    assert without_wall(events(fleet)) == without_wall(events(mine))
 
 
 def test_inproc_refuses_what_needs_a_fleet(tmp_path):
