@@ -27,9 +27,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-STATUS_KEYS = ("experience", "regions", "imitation_interactions")
+STATUS_KEYS = ("experience", "regions", "merges", "imitation_interactions")
 """RobotStatus.extra keys the learning layers publish: experience size and number of regions
-(Figs. 7.2, 8.16, 8.17), interactions imported by imitation so far (§8.5)."""
+(Figs. 7.2, 8.16, 8.17), merges of the simplification heuristic so far (§5.5.4), interactions
+imported by imitation so far (§8.5)."""
 
 
 @dataclass(frozen=True)
@@ -132,7 +133,7 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
     k = max_index or max((e.index for e in eps), default=0)
     out: dict[str, list[float]] = {"index": list(range(1, k + 1)), "time": [], "reward_rate": [],
                                    "homogeneity": [], "drops": [], "experience": [],
-                                   "regions": [], "imitation_interactions": []}
+                                   "regions": [], "merges": [], "imitation_interactions": []}
     for b in bases:
         out[f"share_{b}"] = []
     for i in range(1, k + 1):

@@ -31,6 +31,7 @@ SCALARS = [
     ("drops", "grasps lost per run", "failures"),
     ("final_experience", "experience size at the end", "experience"),
     ("final_regions", "regions at the end", "regions"),
+    ("final_merges", "merges of regions (simplification heuristic, §5.5.4)", "regions"),
     ("final_imitation_interactions", "interactions imported by imitation", "imitated"),
 ]
 CURVES = {"time": "time", "reward_rate": "reward_rate", "homogeneity": "homogeneity",
@@ -70,17 +71,22 @@ def collect(out: Path) -> dict:
                 summ = json.loads((rd / "summary.json").read_text())
                 robots = list(summ["deliveries"]["per_robot"])
                 statuses = read_jsonl(rd / "status.jsonl")
-                eps = metrics.episodes(read_jsonl(rd / "events.jsonl"), values, robots,
-                                       statuses, task_start(sc, robots))
+                events = read_jsonl(rd / "events.jsonl")
+                eps = metrics.episodes(events, values, robots, statuses, task_start(sc, robots))
                 totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"], values)
                 for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots
                     last = {st["id"]: st["extra"][key] for st in statuses
                             if key in st.get("extra", {})}
                     totals[f"final_{key}"] = (sum(last.values()) / len(last) if last
                                               else math.nan)
+                # deliveries per robot from the world's events (summaries of one-process runs
+                # made before 2026-12-22 counted one short when the run ended on a delivery)
+                per_robot = dict.fromkeys(robots, 0)
+                for e in events:
+                    if e.get("kind") == "delivered" and e.get("robot") in per_robot:
+                        per_robot[e["robot"]] += 1
                 short = (rec.get("episodes") is not None and
-                         min(summ["deliveries"]["per_robot"].values(), default=0)
-                         < rec["episodes"])
+                         min(per_robot.values(), default=0) < rec["episodes"])
                 c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
                                   "totals": totals, "per_index": metrics.per_index(eps, bases),
                                   "short": short})
