@@ -127,6 +127,9 @@ class Simulation:
         self._bumper = [False] * len(self._robots)
         self._last_toucher = [-1] * len(self._objects)
         self._wall_time = np.zeros(len(self._objects))  # s each object has lain at a wall
+        self._clearance = object_wall_clearance(w.object_wall_clearance,
+                                                [r.geom.footprint for r in self._robots])
+        """Least distance of a random object's centre from the walls (placement, resets)."""
         self._pending: list[list[WorldEvent]] = [[] for _ in self.robot_ids]
         self.tick = 0
         self._read_state()
@@ -338,10 +341,9 @@ class Simulation:
         w = self.scenario.world
         if w.wall_reset_seconds is None or not self._objects:
             return
-        band = object_wall_clearance(w.object_wall_clearance, [r.geom.footprint for r in self._robots])
         held = np.zeros(len(self._objects), dtype=bool)
         held[list(self._held_ids())] = True
-        at = rules.near_wall(self._obj_pos[:, :2], w.arena.size, band) & ~held
+        at = rules.near_wall(self._obj_pos[:, :2], w.arena.size, self._clearance) & ~held
         self._wall_time = np.where(at, self._wall_time + self.control_period, 0.0)
         for j in np.flatnonzero(self._wall_time >= w.wall_reset_seconds - 1e-9):
             x, y = self._respawn(int(j))
@@ -359,9 +361,7 @@ class Simulation:
                           np.array(occupied), self._base_discs,
                           what=object_name(j, obj.shape, obj.width),
                           region=self._object_cfgs[j].region,
-                          wall_clearance=object_wall_clearance(
-                              self.scenario.world.object_wall_clearance,
-                              [r.geom.footprint for r in self._robots]))
+                          wall_clearance=self._clearance)
         yaw = float(self._rng.uniform(-math.pi, math.pi))
         place_object(self._client, obj, (x, y), yaw)
         self._obj_pos[j] = (x, y, obj.rest_z)
