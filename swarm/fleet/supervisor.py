@@ -128,9 +128,22 @@ def check_listen_free(listen: str) -> None:
                            "(another router running? pick another --listen port)") from None
 
 
-def wait_listening(listen: str, router: Child, timeout: float) -> None:
-    """Block until the router child accepts connections on `listen`; BusError if it exits or
-    does not within `timeout` (its log's last line says why)."""
+ROUTER_READY = "router listening on"
+"""What `swarm router` prints once its session is open (its listeners bound)."""
+
+
+def router_ready_lines(router: Child) -> int:
+    """How many times the router child's log says it is listening (restarts append)."""
+    if not router.log_path.exists():
+        return 0
+    return router.log_path.read_text(errors="replace").count(ROUTER_READY)
+
+
+def wait_listening(listen: str, router: Child, timeout: float, ready_before: int = 0) -> None:
+    """Block until *this* router child says it listens (one more "router listening on" line in
+    its log than `ready_before`) and `listen` accepts connections; BusError if it exits or does
+    not within `timeout` (its log's last line says why). A port that accepts connections is not
+    enough: another fleet's router may hold it."""
     import socket
 
     hp = _host_port(listen)
@@ -141,9 +154,11 @@ def wait_listening(listen: str, router: Child, timeout: float) -> None:
             last = router.log_path.read_text().strip().splitlines()[-1:] if router.log_path.exists() else []
             raise BusError(f"the router on {listen} exited with code {code}: "
                            f"{last[0] if last else 'no output'}")
+        if router_ready_lines(router) <= ready_before:
+            time.sleep(0.05)
+            continue
         if hp is None:
-            time.sleep(1.0)  # not tcp: no port to probe; give it a moment
-            return
+            return  # not tcp: no port to probe
         host = "127.0.0.1" if hp[0] in ("0.0.0.0", "") else ("::1" if hp[0] == "::" else hp[0])
         try:
             with socket.create_connection((host, hp[1]), timeout=0.5):
@@ -186,8 +201,10 @@ class Supervisor:
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
         self.episodes = episodes
-        self.listen = pick_listen(listen or (scenario.bus.listen[0] if scenario.bus.listen
-                                             else None))
+        chosen = listen or (scenario.bus.listen[0] if scenario.bus.listen else None)
+        self._auto_listen = chosen is None
+        """The endpoint was picked here, so another one may be picked if it is taken."""
+        self.listen = pick_listen(chosen)
         sec = scenario.bus.security
         self.tls = ({"certificate": sec.tls_certificate, "private_key": sec.tls_private_key,
                      "root_ca": sec.tls_root_ca} if self.secure and sec.tls_certificate else None)
@@ -284,6 +301,27 @@ class Supervisor:
             self._events_file.flush()
             self.views[rid].restarts = child.restarts
 
+    def _start_router(self, router_args: list[str], log_path: Path) -> Child:
+        """Start the router child and wait until it listens. With a picked endpoint, one that
+        another process took between the check and the bind (two fleets starting at once) is
+        replaced by a free port, up to three times; a given endpoint is used as it is."""
+        for attempt in range(4):
+            router = Child("router", swarm_argv(*router_args), log_path)
+            ready = router_ready_lines(router)
+            router.start()
+            try:
+                wait_listening(self.listen, router, ROUTER_START_TIMEOUT, ready)
+                return router
+            except BusError as e:
+                router.stop(timeout=3.0)
+                if not (self._auto_listen and "address already in use" in str(e) and attempt < 3):
+                    raise
+            proto = self.listen.partition("/")[0]
+            self.listen = f"{proto}/{free_tcp_endpoint().partition('/')[2]}"
+            router_args[router_args.index("--listen") + 1] = self.listen
+            log.warning("the router's port was taken meanwhile; using %s", self.listen)
+        raise AssertionError("unreachable")
+
     def _restart_router(self, router: Child, children: list[Child]) -> None:
         """The router died: start it again on the same endpoint; the sessions reconnect."""
         code = router.poll()
@@ -358,10 +396,8 @@ class Supervisor:
             router_args += ["--zenoh-config", str(creds.router)]
         elif bus.zenoh_config:
             router_args += ["--zenoh-config", bus.zenoh_config]
-        router = Child("router", swarm_argv(*router_args), rd / "logs" / "router.log")
-        router.start()
+        router = self._start_router(router_args, rd / "logs" / "router.log")
         try:
-            wait_listening(self.listen, router, ROUTER_START_TIMEOUT)
             node = Node(SessionSpec(mode="client", connect=(client_endpoint(self.listen),),
                                     multicast_scouting=bus.multicast_scouting, connect_timeout=10.0,
                                     config_file=str(creds.control["supervisor"]) if creds

@@ -67,6 +67,23 @@ def test_other_seed_gives_other_events(clean_run, tmp_path):
     assert without_wall(events(rd)) != without_wall(events(tmp_path))
 
 
+def test_fleets_started_at_once_without_listen_get_routers_of_their_own(clean_run, tmp_path):
+    # both find 7447 free and pick it; the one whose router loses the bind takes a free port
+    # (before: it waited for "a router on 7447", found the other fleet's, and its processes
+    # joined that fleet's bus)
+    rd, _ = clean_run
+    runs = [tmp_path / f"run{k}" for k in range(3)]
+    procs = [swarm_bg("up", CTF1, "--seed", "3", "--sim-seconds", "90", "--run-dir", str(d),
+                      "--quiet") for d in runs]
+    for p in procs:
+        out, err = p.communicate(timeout=240)
+        assert p.returncode == 0, out + err
+    assert len({summary(d)["router"] for d in runs}) == 3
+    for d in runs:
+        assert summary(d)["router_restarts"] == 0
+        assert without_wall(events(d)) == without_wall(events(rd))
+
+
 def test_sigkilled_robot_is_restarted(tmp_path, endpoint):
     proc = swarm_bg("up", CTF1, "--seed", "3", "--wall-seconds", "12", "--run-dir", str(tmp_path),
                     "--listen", endpoint, "--quiet")
