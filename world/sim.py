@@ -12,6 +12,12 @@ so bodies are created in a fixed order (floor, walls, bases, robots, objects, ea
 order), all randomness (free places, headings, respawns) is drawn from the generator passed in,
 and everything iterates in config order.
 
+Placement: random objects (at the start, respawned, put back) keep `world.object_wall_clearance`
+from the walls (default: the largest robot's footprint + PLACE_MARGIN, room to take them from
+every side); with `world.wall_reset_seconds` an object that has lain that long within that band
+of a wall, not held, is put back at a free place ("respawned", detail from_wall = 1), as an
+experimenter would (the thesis is silent; a robot that can only push cannot get it off a wall).
+
 Tick k → k + 1: the stored command of every live robot is applied (wheels, LED, gripper), the
 physics advances `round(control_period · physics_hz)` substeps of 1/physics_hz, then contacts
 (bumpers and who last touched each object), slipped grasps and deliveries are evaluated once.
