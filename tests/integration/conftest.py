@@ -110,3 +110,36 @@ def wait_gone(procs: dict[str, int], timeout: float) -> dict[str, int]:
     for pid in alive.values():
         os.kill(pid, signal.SIGKILL)
     return alive
+
+
+def wait_for_files(root: Path, ready, timeout: float, what: str,
+                   proc: subprocess.Popen | None = None) -> None:
+    """Block until `ready()` holds, woken by the file system (inotify, recursive under `root`)
+    whenever something under `root` is created or written, or when `proc` exits (then its output
+    is shown); AssertionError naming `what` after `timeout` s."""
+    from watchdog.events import FileSystemEventHandler
+    from watchdog.observers import Observer
+
+    changed = threading.Event()
+
+    class Wake(FileSystemEventHandler):
+        def on_any_event(self, event) -> None:
+            changed.set()
+
+    observer = Observer()
+    observer.schedule(Wake(), str(root), recursive=True)
+    observer.start()
+    if proc is not None:
+        threading.Thread(target=lambda: (proc.wait(), changed.set()), daemon=True).start()
+    deadline = time.monotonic() + timeout
+    try:
+        while not ready():
+            if proc is not None and proc.poll() is not None:
+                raise AssertionError(f"{what}: the process ended first: {proc.communicate()}")
+            left = deadline - time.monotonic()
+            assert left > 0, f"{what} within {timeout:g} s"
+            changed.wait(left)
+            changed.clear()
+    finally:
+        observer.stop()
+        observer.join()

@@ -13,12 +13,11 @@ import signal
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
-from tests.integration.conftest import CONFIGS, ENV, swarm
+from tests.integration.conftest import CONFIGS, ENV, swarm, wait_for_files
 
 pytestmark = pytest.mark.integration
 
@@ -107,15 +106,11 @@ plots = []
             [sys.executable, "-m", "swarm", "experiment", "run", str(exp), "--out", str(out),
              "--executor", "dask", "--scheduler", f"tcp://127.0.0.1:{port}"],
             env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        # kill worker a while it holds a run: its scratch directory is there (a bounded poll of
-        # the worker's files: the run happens inside a worker process, there is no message of
-        # its start to wait on)
+        # kill worker a while it holds a run: woken by the worker's files (the run happens
+        # inside a worker process, there is no message of its start to wait on)
         scratch = tmp_path / "worker-a" / "tmp"
-        deadline = time.monotonic() + 120
-        while not any(scratch.glob("swarm-dask-run-*/run/events.jsonl")):
-            assert client.poll() is None, client.communicate()
-            assert time.monotonic() < deadline, "worker a never ran anything"
-            time.sleep(0.05)
+        wait_for_files(scratch, lambda: any(scratch.glob("swarm-dask-run-*/run/events.jsonl")),
+                       120, "worker a running something", client)
         _kill(workers[0])
         stdout, stderr = client.communicate(timeout=600)
         assert client.returncode == 0, stdout + stderr

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import csv
 import json
-import time
 from pathlib import Path
 
 import pytest
 
 from swarm.experiment.runner import code_version
-from tests.integration.conftest import CONFIGS, pids, swarm, swarm_bg, wait_gone
+from tests.integration.conftest import CONFIGS, pids, swarm, swarm_bg, wait_for_files, wait_gone
 
 pytestmark = pytest.mark.integration
 
@@ -109,14 +108,11 @@ engine = "{engine}"
     run = out / "runs" / "only" / "seed-1"
     proc = swarm_bg("experiment", "run", str(exp), "--out", str(out), "--jobs", "1")
     try:
-        # a bounded poll of the run's files: its port is the runner's choice, so there is no
-        # message to wait on before the world's `start` event is written
-        deadline = time.monotonic() + 90
+        # woken by the run's files: its port is the runner's choice, so there is no message
+        # to wait on before the world's `start` event is written
         events = run / "events.jsonl"
-        while not events.exists() or '"kind": "start"' not in events.read_text():
-            assert proc.poll() is None, proc.communicate()
-            assert time.monotonic() < deadline, "the run did not start"
-            time.sleep(0.1)
+        wait_for_files(tmp_path, lambda: events.exists() and '"kind": "start"' in events.read_text(),
+                       90, "the run's start", proc)
         ups = {f"up-{p}": p for p in _children(proc.pid)}
         fleet = pids(run) if engine == "fleet" else {}
         proc.kill()

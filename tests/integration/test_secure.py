@@ -15,7 +15,7 @@ from swarm.bus.node import Node
 from swarm.bus.session import SessionSpec
 from swarm.errors import BusError
 from swarm.protocol import Command, Perception, RobotStatus, Truth
-from tests.integration.conftest import CONFIGS, Waiter, swarm_bg
+from tests.integration.conftest import CONFIGS, Waiter, swarm_bg, wait_for_files
 
 pytestmark = pytest.mark.integration
 
@@ -35,10 +35,8 @@ def _as(endpoint: str, conf, fleet: str = "ctf1", timeout: float = 20.0) -> Node
 
 
 def _wait_for(path, timeout=60.0):
-    deadline = time.monotonic() + timeout
-    while not path.exists():
-        assert time.monotonic() < deadline, f"{path} did not appear"
-        time.sleep(0.1)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    wait_for_files(path.parent, path.exists, timeout, f"{path} to appear")
 
 
 def test_only_the_right_robot_in(tmp_path, endpoint):
