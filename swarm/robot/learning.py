@@ -36,6 +36,7 @@ component is built in the constructor.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -49,10 +50,12 @@ from swarm.motivation import MotivationState
 from swarm.protocol import Command, Perception
 from swarm.robot.explorer import ExplorerController
 from swarm.robot.imitation import make_imitator, manual_goals
-from swarm.robot.learned import LearnedSkills
 from swarm.robot.preprocess import collect_observation, push_observation
 from swarm.robot.skills import RUNNING, manual_skills
 from swarm.strategy import Strategy
+
+if TYPE_CHECKING:
+    from swarm.robot.learned import LearnedSkills
 
 PHASES = ("affordances", "skills", "task")
 """A learning robot's phases, in order (see the module docstring)."""
@@ -75,7 +78,12 @@ class LearningController:
         self.drive = mot.drive
         self.goal_base = mot.goal_base or (self.base_ids[0] if self.base_ids else "")
         self.obs_dim = 4 if self.drive == "push" else 3
-        self.learned = LearnedSkills(robot) if robot.skills == "learned" else None
+        self.learned: LearnedSkills | None = None
+        if robot.skills == "learned":
+            # imported here: the skill layer's regressions (scikit-learn, scipy) cost a robot
+            # with hand-made skills 1.3 s of start-up
+            from swarm.robot.learned import LearnedSkills
+            self.learned = LearnedSkills(robot)
         self.skills = [] if self.learned else manual_skills(robot, self.base_ids)
         # one drive per robot in the shipped scenarios: one strategy; with learned skills it has
         # no actions until the skill layer announces its first skills (§6.1.1)
