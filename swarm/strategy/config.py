@@ -41,6 +41,9 @@ class StrategyConfig:
     """Per-dimension unit of I_s: dimension i is divided by scale[i] before distances (None = all 1)."""
     initial_q: float = _p(0.0)
     """Q of an (s, a) never tried and V of a region with no experience; 0 = "nothing expected" (ours)."""
+    untried_q: str = _p("elsewhere", choices=("initial", "elsewhere"))
+    """Q of an action never tried in a region: "initial" = initial_q (the neutral reading),
+    "elsewhere" = its highest Q in a region where it was tried (ours; sweeping.py)."""
     max_backups: int = _p(20, lo=1, integer=True)
     """Bellman backups of prioritized sweeping per strategy step (ours; Moore & Atkeson use a few)."""
     sweep_tolerance: float = _p(1e-6, lo=0.0)

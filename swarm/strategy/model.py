@@ -39,7 +39,8 @@ class RegionModel:
                                        config.tree_dead_fraction)
         self.smdp = SmdpModel(config.beta, config.reward_estimate)
         self.sweeping = PrioritizedSweeping(self.smdp, n_actions, config.initial_q,
-                                            config.sweep_tolerance, config.tie_tolerance)
+                                            config.sweep_tolerance, config.tie_tolerance,
+                                            config.untried_q)
         self.splits = 0
         self.merges = 0
 

@@ -10,7 +10,9 @@ from swarm.strategy.heuristics import Merge, greedy_action, make_heuristics
 from swarm.strategy.model import RegionModel
 from swarm.strategy.simplification_heuristic import SimplificationHeuristic, succ
 
-CFG = StrategyConfig(heuristics=())  # deterministic_p = 0.8, min_split_visits = 10
+# deterministic_p = 0.8, min_split_visits = 10; the paths below rely on a tried action beating
+# an untried one, so untried actions stay at initial_q (not valued by what they did elsewhere)
+CFG = StrategyConfig(heuristics=(), untried_q="initial")
 
 A, B, C, D = 0.0, 10.0, 20.0, 30.0  # where the regions lie on a line
 

@@ -65,26 +65,32 @@ def _random_smdp(rng: np.random.Generator, n_states=12, n_actions=3, n=600) -> S
     return m
 
 
-def test_prioritized_sweeping_converges_to_value_iteration():
+MODES = ["initial", "elsewhere"]
+
+
+@pytest.mark.parametrize("untried", MODES)
+def test_prioritized_sweeping_converges_to_value_iteration(untried):
     rng = np.random.default_rng(11)
-    m = _random_smdp(rng)
-    ps = PrioritizedSweeping(m, 3, initial_q=0.0, tolerance=1e-11)
+    m = _random_smdp(rng, n=40)  # sparse enough that some actions are untried somewhere
+    ps = PrioritizedSweeping(m, 3, initial_q=0.0, tolerance=1e-11, untried=untried)
     for s in sorted(m.regions()):
         ps.add_region(s)
     steps = 0
     while ps.pending:
         steps += ps.sweep(5)
-    ref = value_iteration(m, m.regions(), 3, tol=1e-13)
+    ref = value_iteration(m, m.regions(), 3, tol=1e-13, untried=untried)
+    assert any(len(m.actions(s)) < 3 for s in ref)
     for s, v in ref.items():
         assert ps.value(s) == pytest.approx(v, abs=1e-8)
         assert ps.greedy(s) == int(np.argmax(ps.q_values(s)))
     assert steps > len(ref)  # it really swept, more than one backup per region
 
 
-def test_incremental_model_with_bounded_backups_ends_at_the_same_values():
+@pytest.mark.parametrize("untried", MODES)
+def test_incremental_model_with_bounded_backups_ends_at_the_same_values(untried):
     rng = np.random.default_rng(5)
     m = SmdpModel(BETA)
-    ps = PrioritizedSweeping(m, 3, tolerance=1e-11)
+    ps = PrioritizedSweeping(m, 3, tolerance=1e-11, untried=untried)
     for _ in range(600):  # like the robot: one transition, then a few backups
         s, a = int(rng.integers(12)), int(rng.integers(3))
         s2 = int((s + rng.integers(-2, 3)) % 12)
@@ -97,7 +103,7 @@ def test_incremental_model_with_bounded_backups_ends_at_the_same_values():
         assert ps.sweep(3) <= 3
     while ps.pending:
         ps.sweep(50)
-    ref = value_iteration(m, m.regions(), 3, tol=1e-13)
+    ref = value_iteration(m, m.regions(), 3, tol=1e-13, untried=untried)
     assert len(ref) == 12
     for s, v in ref.items():
         assert ps.value(s) == pytest.approx(v, abs=1e-8)
@@ -113,3 +119,56 @@ def test_highest_priority_is_backed_up_first():
     assert [s for s, _ in ps.queue()] == [1, 0]
     ps.sweep(1)
     assert ps.value(1) > 0.0 and ps.value(0) == 0.0
+
+
+def _holding_regions() -> SmdpModel:
+    """ch8's case (ctf3, six learners, seed 8): region 0 empty-handed, regions 1 and 2 holding.
+    From 1 the rich base was tried (30 s, 10,000); from 2, split off later, only a cheap one
+    (4 s, 20), 37 times; the rich base never."""
+    m = SmdpModel(BETA)
+    for s2 in (1, 2) * 5:
+        m.add(0, FETCH_A, s2, 8.0, 10.0, -0.1, False)
+    for _ in range(4):
+        m.add(1, RICH_A, 0, 30.0, 10_000.0, -0.1, False)
+        m.add(1, CHEAP_A, 0, 4.0, 20.0, -0.1, False)
+    for _ in range(37):
+        m.add(2, CHEAP_A, 0, 4.0, 20.0, -0.1, False)
+    return m
+
+
+FETCH_A, CHEAP_A, RICH_A = range(3)
+
+
+@pytest.mark.parametrize("untried, greedy", [("initial", CHEAP_A), ("elsewhere", RICH_A)])
+def test_an_action_never_tried_in_a_region_is_valued_by_what_it_did_elsewhere(untried, greedy):
+    m = _holding_regions()
+    ps = PrioritizedSweeping(m, 3, tolerance=1e-11, untried=untried)
+    for s in (0, 1, 2):
+        ps.add_region(s)
+    while ps.pending:
+        ps.sweep(5)
+    q1, q2 = ps.q_values(1), ps.q_values(2)
+    assert int(np.argmax(q1)) == RICH_A
+    assert ps.greedy(2) == greedy
+    if untried == "elsewhere":
+        assert q2[RICH_A] == pytest.approx(q1[RICH_A])  # the best the rich base did elsewhere
+    else:
+        assert q2[RICH_A] == 0.0
+    ref = value_iteration(m, m.regions(), 3, tol=1e-13, untried=untried)
+    for s, v in ref.items():
+        assert ps.value(s) == pytest.approx(v, abs=1e-8)
+
+
+def test_the_prior_never_lowers_an_untried_action_below_initial_q():
+    """Under §7's costs every Q is below 0: an untried action keeps initial_q = 0 (optimistic)."""
+    m = SmdpModel(BETA)
+    for _ in range(5):
+        m.add(0, 0, 1, 3.0, 0.0, -1.0, False)
+        m.add(1, 1, 0, 3.0, 0.0, -1.0, False)
+    ps = PrioritizedSweeping(m, 2, tolerance=1e-11, untried="elsewhere")
+    for s in (0, 1):
+        ps.add_region(s)
+    while ps.pending:
+        ps.sweep(5)
+    assert ps.q_values(0)[1] == 0.0 and ps.q_values(1)[0] == 0.0
+
