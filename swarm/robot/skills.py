@@ -13,6 +13,15 @@ an action (a symbol with a duration and a failure signal f, Eq. 5.1):
   loses the object it carried, cannot see the base, is stuck or the time limit passes. The
   gripper opens at the end.
 
+Giving up: the thesis' learned skills fail when their error stops falling (the abort threshold
+C_a of §6.2.3); a hand-made skill likewise fails when it has not come `progress` (5 cm) closer
+to its target than before for `stall_seconds` (20 s), and, as a backstop, after `time_limit`
+(180 s). A fixed 60-s limit (the earlier rule, `stall_seconds = None, time_limit = 60`) cut
+carries that were still closing in: ctf3 with six learners, seeds 1 and 8, 3,000 s: 17 of 197
+carries to the far black base ended as 60-s time-outs still holding the object, while 11
+successful ones took 50-59 s; those failures raised the carry's failure rate f and with it the
+exploration of P_f (Fig. 5.4) in the very regions where it was greedy.
+
 The steering reuses the scripted controller's functions, so the "manual skills" condition and
 the scripted robots behave alike. Pure: no I/O, no clock (time is `Perception.t`).
 """
@@ -43,8 +52,13 @@ class SkillStep:
 class _Common:
     """What every manual skill tracks: its start time, blind and stuck counters."""
 
-    time_limit: float = 60.0
-    """Simulated seconds after which the skill gives up (failure)."""
+    time_limit: float = 180.0
+    """Simulated seconds after which the skill gives up (failure) however it goes: a backstop."""
+    stall_seconds: float | None = 20.0
+    """Seconds without coming `progress` metres closer to its target than it has been before
+    after which the skill gives up (failure); None: only the time limit."""
+    progress: float = 0.05
+    """Metres closer to the target that count as progress."""
     blind_limit: int = 60
     """Ticks without seeing its target before it gives up."""
     stuck_limit: int = 40
@@ -62,8 +76,16 @@ class _Common:
         self._backing = 0
         self._backed = 0
         self._turn = 1.0
+        self._best = math.inf
+        self._since = p.t
 
-    def _common_failure(self, p: Perception, seen: bool) -> bool:
+    def _stalled(self, p: Perception, distance: float | None) -> bool:
+        """No progress towards the target (at `distance`, None if unseen) for stall_seconds."""
+        if distance is not None and distance < self._best - self.progress:
+            self._best, self._since = distance, p.t
+        return self.stall_seconds is not None and p.t - self._since > self.stall_seconds
+
+    def _common_failure(self, p: Perception, seen: bool, distance: float | None = None) -> bool:
         me = p.self_state
         self._blind = 0 if seen else self._blind + 1
         moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
@@ -75,7 +97,7 @@ class _Common:
             self._backing = 2 * BACKOFF_TICKS
             self._turn = -self._turn if self._backed > 1 else (1.0 if p.tick % 2 else -1.0)
         return (p.t - self._t0 > self.time_limit or self._blind > self.blind_limit
-                or self._stuck > self.stuck_limit)
+                or self._stuck > self.stuck_limit or self._stalled(p, distance))
 
     def _backoff(self, grip: bool) -> SkillStep | None:
         """While backing off: reverse, then turn on the spot (holding what is held)."""
@@ -120,7 +142,8 @@ class ApproachObject(_Common):
                 return SkillStep((0.0, 0.0), False, FAILURE)
             return SkillStep((0.0, 0.0), True)
         obj = nearest_free_object(p)
-        if self._common_failure(p, obj is not None):
+        if self._common_failure(p, obj is not None,
+                                None if obj is None else math.hypot(obj.x, obj.y)):
             return SkillStep((0.0, 0.0), False, FAILURE)
         backing = self._backoff(False)
         if backing is not None:
@@ -159,7 +182,8 @@ class ApproachBase(_Common):
         if self._carrying and me.gripper != "holding":
             return SkillStep((0.0, 0.0), False, FAILURE)  # lost it (or delivered elsewhere)
         base = next((b for b in p.bases if b.id == self.base_id), None)
-        if self._common_failure(p, base is not None):
+        if self._common_failure(p, base is not None,
+                                None if base is None else math.hypot(base.x, base.y)):
             return SkillStep((0.0, 0.0), False, FAILURE)
         backing = self._backoff(self._carrying)
         if backing is not None:
@@ -180,7 +204,7 @@ class LiftObject(_Common):
     gripper is up, failure if nothing is held. With `lift_object` a learning robot has it."""
 
     def __init__(self, **limits: float):
-        super().__init__(**limits)
+        super().__init__(**{"time_limit": 60.0, **limits})  # it moves nothing: no progress to see
         self.name = "lift_object"
 
     def start(self, p: Perception) -> None:

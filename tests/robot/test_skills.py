@@ -145,3 +145,26 @@ def test_a_stuck_carry_backs_off_twice_before_it_fails():
     s.start(perc(gripper="holding", holding=0))
     assert [s.step(perc(0.1 * k, gripper="holding", holding=0, bumper=True)).status
             for k in range(1, 6)][-1] == FAILURE
+
+
+def _carry(s, distances, dt=1.0):
+    """Step a carry to red whose base is at these distances, one per `dt` seconds."""
+    s.start(perc(gripper="holding", holding=0))
+    out = []
+    for k, d in enumerate(distances, 1):
+        out.append(s.step(perc(k * dt, gripper="holding", holding=0,
+                               bases=(SeenBase("red", d, 0.0, 0.5),))).status)
+    return out
+
+
+def test_a_slow_carry_that_keeps_closing_in_is_not_given_up_at_60_s():
+    statuses = _carry(ApproachBase("r1", "red"), [9.0 - 0.1 * k for k in range(80)])
+    assert FAILURE not in statuses  # 80 s, 10 cm closer every second
+    old = _carry(ApproachBase("r1", "red", time_limit=60.0, stall_seconds=None),
+                 [9.0 - 0.1 * k for k in range(80)])
+    assert old.index(FAILURE) == 60  # the earlier rule
+
+
+def test_a_carry_that_stops_closing_in_fails_after_the_stall_time():
+    statuses = _carry(ApproachBase("r1", "red"), [5.0 - 0.1 * k for k in range(10)] + [4.1] * 30)
+    assert statuses.index(FAILURE) == 9 + 21  # best at 4.1 m after 10 s; 20 s later it gives up
