@@ -25,7 +25,7 @@ $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	touch $@ $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/swarm up configs/ctf3.toml --seed 1 --sim-seconds 120
+	$(BIN)/swarm demo
 
 test: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests

@@ -13,6 +13,7 @@ import signal
 import sys
 import threading
 import time
+from collections import Counter
 from pathlib import Path
 from typing import Annotated
 
@@ -217,6 +218,97 @@ def up(
             live.update(fleet_table(sup))
     _print_summary(console, sup.summary)
     raise typer.Exit(code)
+
+
+DEMO_CONFIG = Path(__file__).resolve().parents[1] / "configs" / "demo.toml"
+
+
+@app.command()
+@user_errors
+def learned(
+    run_dir: Annotated[Path, typer.Argument(help="Directory of a finished `swarm up` run.")],
+    bins: Annotated[int, typer.Option(help="Spans of the run for the deliveries over time.")] = 6,
+    json_out: Annotated[Path | None, typer.Option("--json", help="Write the summary here.")] = None,
+) -> None:
+    """What the robots of a run learned: deliveries per base over time, each robot's share of the
+    best base after its first delivery there, regions, experience, and whom it imported episodes
+    from."""
+    import json as _json
+
+    from rich.console import Console
+
+    from swarm.experiment.learned import render, what_was_learned
+
+    data = what_was_learned(run_dir, bins)
+    render(data, Console(soft_wrap=True))
+    if json_out is not None:
+        json_out.write_text(_json.dumps(data, indent=1))
+
+
+@app.command()
+@user_errors
+def demo(
+    seed: Annotated[int, typer.Option(help="Root seed.")] = 1,
+    sim_seconds: Annotated[float, typer.Option(help="Simulated seconds.")] = 900.0,
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Where to write the run (default: runs/demo-<time>).")] = None,
+    gif: Annotated[bool, typer.Option(help="Draw the run as an animated GIF (run.gif).")] = True,
+) -> None:
+    """Six robots that learn their strategy and imitate each other on §8.6.1's field
+    (configs/demo.toml), run in this process at lockstep speed; then what they learned, the run
+    directory and an animated GIF of it."""
+    import json as _json
+
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from swarm.experiment.learned import render, what_was_learned
+    from swarm.fleet import inproc
+
+    if not sim_seconds > 0:
+        raise SwarmError(f"--sim-seconds: {sim_seconds} is out of range; use a positive number")
+    sc = _load(DEMO_CONFIG, seed, False)
+    rd = run_dir or Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
+    if (rd / "events.jsonl").exists():
+        raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
+    try:
+        (rd / "logs").mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise SwarmError(f"--run-dir {rd}: cannot create it ({e.strerror})") from None
+    console = Console(soft_wrap=True)
+    console.print(f"{len(sc.robots)} learning, imitating robots on §8.6.1's field: red and "
+                  "yellow pay 20, black 10,000 (far away); "
+                  f"{sim_seconds:.0f} simulated s, seed {sc.scenario.seed}")
+    stop = threading.Event()
+    old = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
+                      TimeElapsedColumn(), console=console, transient=True) as bar:
+            task = bar.add_task("simulating", total=sim_seconds, info="")
+
+            def on_tick(run, _perceptions) -> None:
+                if run.ticks % 50 == 0:
+                    got = Counter(e.base for e in run.deliveries())
+                    bar.update(task, completed=run.sim_seconds,
+                               info=" ".join(f"{b} {n}" for b, n in sorted(got.items())))
+
+            inproc.run(sc, sc.scenario.seed, sim_seconds=sim_seconds, run_dir=rd, stop=stop,
+                       on_tick=on_tick)
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+    data = what_was_learned(rd)
+    render(data, console)
+    (rd / "learned.json").write_text(_json.dumps(data, indent=1))
+    if gif:
+        from swarm.fleet.replay import animate
+
+        n = animate(rd, rd / "run.gif", max_frames=150)
+        console.print(f"animation: {rd / 'run.gif'} ({n} frames)")
+    summary = _json.loads((rd / "summary.json").read_text())
+    console.print(f"run directory: {rd} ({summary['sim_seconds']:.0f} simulated s in "
+                  f"{summary['wall_seconds']:.0f} wall s); `swarm imitation {rd}` shows what "
+                  "each robot recognised of the others")
 
 
 @app.command()

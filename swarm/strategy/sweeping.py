@@ -17,17 +17,17 @@ generator instead, so that before any reward has been seen the policy is a rando
 than a fixed cycle.
 
 With `untried = "elsewhere"` an action never tried in s takes instead the highest Q that action
-has in a region where it was tried, if that is above initial_q (a region with no experience
-at all keeps V = initial_q): optimism bounded by what the
-action has done elsewhere — the role initial_q = 0 plays under §7's costs (where every Q is
-below 0, so nothing changes there), kept under §8's gains. Measured (ctf3, six learners, seed 8, 3,000 s): a robot's "holding" region split off
-after its first black delivery had never tried approach black (n = 0, Q = initial_q = 0) against
-Q(approach yellow) = 10 after 37 visits; P_f chose black in about 3 % of them, never did, and the
-robot delivered to yellow from there 39 times while black was worth 133-195 in its other holding
-regions. Moore & Atkeson's prioritized sweeping [128] explores by the same optimism for pairs
-not yet tried. The priors are refreshed at the end of each `sweep` from the Q values of the
-last backups; a prior that moved queues the regions that lack the action. `untried = "initial"`
-is the neutral reading above.
+has in a region where it was tried, if that is above initial_q (a region with no experience at
+all keeps V = initial_q): optimism bounded by what the action has done elsewhere — the role
+initial_q = 0 plays under §7's costs (where every Q is below 0, so nothing changes there), kept
+under §8's gains. Measured (ctf3, six learners, seed 8, 3,000 s): a robot's "holding" region
+split off after its first black delivery had never tried approach black (n = 0, Q = initial_q
+= 0) against Q(approach yellow) = 10 after 37 visits; P_f chose black in about 3 % of them,
+never did, and the robot delivered to yellow from there 39 times while black was worth 133-195
+in its other holding regions. Moore & Atkeson's prioritized sweeping [128] explores by the same
+optimism for pairs not yet tried. The priors are refreshed at the end of each `sweep` from the
+Q values of the last backups; a prior that moved queues the regions that lack the action.
+`untried = "initial"` is the neutral reading above.
 
 Not done: the same prior as k pseudo-transitions for an action tried only a few times (a
 shrinkage estimate, (n Q + k prior) / (n + k)). Measured on seed 1 (3,000 s): in a holding
@@ -48,7 +48,6 @@ from collections.abc import Iterable
 import numpy as np
 
 from swarm.strategy.smdp import SmdpModel
-
 
 UNTRIED = ("initial", "elsewhere")
 """What Q an action never tried in a region has: initial_q, or its best Q elsewhere."""

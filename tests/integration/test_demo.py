@@ -1,0 +1,35 @@
+"""`swarm demo` (what `make demo` runs): six learning, imitating robots in one real PyBullet run,
+then what they learned and an animated GIF."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from PIL import Image
+
+from tests.integration.conftest import events, swarm
+
+
+@pytest.mark.timeout(600)
+def test_demo_runs_learners_that_imitate_and_says_what_they_learned(tmp_path):
+    rd = tmp_path / "demo"
+    out = swarm("demo", "--sim-seconds", "150", "--run-dir", str(rd), timeout=500)
+    assert out.returncode == 0, out.stderr[-2000:]
+    learned = json.loads((rd / "learned.json").read_text())
+    assert len(learned["robots"]) == 6
+    assert all(r["controller"] == "learning" for r in learned["robots"].values())
+    delivered = [e for e in events(rd) if e["kind"] == "delivered"]
+    assert delivered and sum(sum(s["deliveries"].values()) for s in learned["spans"]) == len(delivered)
+    assert sum(r.get("imitation_episodes", 0) for r in learned["robots"].values()) > 0  # they imitate
+    assert sum(sum(r["imported_from"].values()) for r in learned["robots"].values()) > 0
+    with Image.open(rd / "run.gif") as gif:
+        assert gif.n_frames > 10
+    assert "deliveries per base over time" in out.stdout and str(rd) in out.stdout
+    assert "per robot" in out.stdout and "imported" in out.stdout
+
+
+def test_demo_refuses_a_directory_that_holds_a_run(tmp_path):
+    (tmp_path / "events.jsonl").write_text("")
+    out = swarm("demo", "--run-dir", str(tmp_path))
+    assert out.returncode == 2 and out.stderr.strip().startswith("error:") and "already holds" in out.stderr
