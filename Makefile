@@ -20,8 +20,12 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -q -e .
 	touch $@
 
+# the browser tests of `swarm view` drive Debian's chromium (Playwright's own download needs the net)
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 $(TEST_STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install -q -e ".[test]"
+	command -v chromium >/dev/null 2>&1 || { $(SUDO) apt-get update -q && \
+		DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -q chromium; }
 	touch $@ $(STAMP)
 
 demo: $(STAMP)

@@ -313,6 +313,64 @@ def demo(
 
 @app.command()
 @user_errors
+def view(
+    run_dir: Annotated[Path | None, typer.Argument(
+        help="A run directory to play (truth, status, events); without it, attach to a live fleet.")]
+    = None,
+    connect: Annotated[str, typer.Option(help="Router endpoint of the live fleet.")]
+    = "tcp/127.0.0.1:7447",
+    fleet: Annotated[str | None, typer.Option(
+        help="Fleet name (bus.fleet); default: the config's, or the only fleet found.")] = None,
+    config: Annotated[Path | None, typer.Option(
+        help="The live fleet's scenario (or its run's config.toml): arena and bases to draw.")]
+    = None,
+    host: Annotated[str, typer.Option(help="Address to serve the page on.")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="Port to serve the page on.")] = 8080,
+    max_fps: Annotated[float, typer.Option(help="Live frames per second per page, at most.")] = 10.0,
+    connect_timeout: ConnectTimeoutOpt = 5.0,
+    zenoh_config: ZenohCfgOpt = None,
+) -> None:
+    """Serve a web page that shows a fleet live (arena, robots with LED and trail, per-robot
+    table, event ticker) or plays a recorded run with play, pause and seek. Read-only: it only
+    subscribes (secure mode: --zenoh-config RUN_DIR/secrets/monitor.json5 --fleet NAME)."""
+    from swarm.view.feed import LiveFeed, Recording
+    from swarm.view.server import serve
+
+    if not 0 < port < 65536:
+        raise SwarmError(f"--port: {port} is out of range; use 1-65535")
+    if not max_fps > 0:
+        raise SwarmError(f"--max-fps: {max_fps} is out of range; use a positive number")
+    if run_dir is not None:
+        source = Recording(run_dir)
+        what = f"run {run_dir}"
+    else:
+        sc = cfgmod.load(config) if config is not None else None
+        name = fleet or (sc.bus.fleet if sc is not None else None)
+        if name is None:
+            from swarm.bus.node import Node
+            from swarm.bus.session import SessionSpec
+
+            spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
+                               config_file=str(zenoh_config) if zenoh_config else None)
+            with Node(spec, "default") as node:
+                found = node.fleets()
+            if len(found) != 1:
+                raise _fail(f"{len(found)} fleets at {connect} ({', '.join(found) or 'none'}); "
+                            "name one with --fleet", 1)
+            name = found[0]
+        source = LiveFeed(connect, name, sc, str(zenoh_config) if zenoh_config else None,
+                          connect_timeout)
+        what = f"fleet {name} at {connect}"
+    url = f"http://{host}:{port}/"
+    try:
+        serve(source, host, port, max_fps,
+              on_ready=lambda: print(f"swarm view: {what} on {url} (Ctrl-C stops)", flush=True))
+    except OSError as e:
+        raise SwarmError(f"--port {port}: cannot serve on {host} ({e.strerror})") from None
+
+
+@app.command()
+@user_errors
 def replay(
     run_dir: Annotated[Path, typer.Argument(help="Directory of a finished lockstep `swarm up` run.")],
     out: Annotated[Path | None, typer.Option(

@@ -29,6 +29,7 @@ LONGEST = {
     "tests/integration/test_learned_skills.py": 20,
     "tests/integration/test_secure.py": 20,
     "tests/integration/test_demo.py": 20,
+    "tests/integration/test_view.py": 20,
 }
 
 

@@ -1,0 +1,141 @@
+"""`swarm view` in a real browser (Debian's chromium driven by Playwright) against a real fleet
+and a recorded run: the page shows as many robots as the fleet has, a delivery reaches the
+ticker, and a screenshot has robots where the world's truth puts them."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import socket
+import subprocess
+import time
+
+import pytest
+from PIL import Image
+
+from tests.integration.conftest import CONFIGS, events, swarm, swarm_bg
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+def _port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _serving(proc: subprocess.Popen, timeout: float = 60.0) -> str:
+    """The URL `swarm view` prints once it serves."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if "swarm view:" in line:
+            return line.split(" on ", 1)[1].split()[0]
+        if proc.poll() is not None:
+            pytest.fail(f"swarm view exited {proc.returncode}: {proc.stderr.read()[-2000:]}")
+    pytest.fail("swarm view did not start serving")
+
+
+@pytest.fixture
+def browser():
+    assert CHROMIUM, "chromium is not installed (make test installs it with apt-get)"
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+def _robots_drawn_where_the_frame_says(page) -> dict:
+    """Screenshot the canvas; every robot of the frame the page drew has its outline (black) or
+    fill (LED colour, not white) at its pixel. Returns that frame."""
+    frame = page.evaluate("window.view.drawn")
+    png = page.locator("#arena").screenshot()
+    img = Image.open(io.BytesIO(png)).convert("RGB")
+    for rid, x, y, _yaw, _led in frame["robots"]:
+        px, py, k = page.evaluate(f"window.view.toPixel({x}, {y})")
+        near = [img.getpixel((int(px) + dx, int(py) + dy)) for dx in (-2, 0, 2) for dy in (-2, 0, 2)]
+        assert any(c != (255, 255, 255) for c in near), f"no robot drawn at {rid}'s place"
+    return frame
+
+
+@pytest.mark.timeout(400)
+def test_live_view_of_a_fleet(tmp_path, endpoint, browser):
+    run = tmp_path / "run"
+    fleet = swarm_bg("up", str(CONFIGS / "ctf3.toml"), "--sim-seconds", "900", "--listen", endpoint,
+                     "--run-dir", str(run), "--quiet", "--seed", "3")
+    view = None
+    try:
+        port = _port()
+        view = swarm_bg("view", "--connect", endpoint, "--config", str(CONFIGS / "ctf3.toml"),
+                        "--port", str(port))
+        url = _serving(view)
+        page = browser.new_page(viewport={"width": 1300, "height": 760})
+        page.goto(url)
+        page.wait_for_function("window.view && window.view.ready", timeout=30000)
+        page.wait_for_function("document.querySelectorAll('#robots tbody tr').length == 6 && "
+                               "window.view.ticker.some(l => l.includes('delivered'))",
+                               timeout=240000)
+        frame = _robots_drawn_where_the_frame_says(page)
+        assert len(frame["robots"]) == 6
+        ticker = page.evaluate("window.view.ticker")
+        shown = [line for line in ticker if " delivered " in line]
+        # each delivery in the ticker is one of the world's events
+        got = [e for e in events(run) if e["kind"] == "delivered"]
+        for line in shown:
+            t = float(line.split()[0][2:])
+            assert any(abs(e["t"] - t) < 0.051 and e["robot"] in line for e in got), line
+        rows = page.locator("#robots tbody tr").all_inner_texts()
+        assert sum("scripted" in r for r in rows) == 6  # the controllers, from the robots' status
+    finally:
+        if view is not None:
+            view.terminate()
+            view.wait(30)
+        fleet.terminate()
+        fleet.wait(60)
+    # the frame the page drew is the world's truth for that tick
+    truth = {json.loads(line)["tick"]: json.loads(line) for line in
+             (run / "truth.jsonl").read_text().splitlines()}
+    assert frame["tick"] in truth
+    want = {r[0]: r[1:3] for r in truth[frame["tick"]]["robots"]}
+    for rid, x, y, _yaw, _led in frame["robots"]:
+        assert want[rid] == pytest.approx([x, y], abs=1e-3)
+
+
+@pytest.mark.timeout(300)
+def test_recorded_run_plays_pauses_and_seeks(tmp_path, browser):
+    run = tmp_path / "run"
+    out = swarm("up", str(CONFIGS / "ctf3.toml"), "--engine", "inproc", "--sim-seconds", "200",
+                "--run-dir", str(run), "--seed", "2")
+    assert out.returncode == 0, out.stderr[-2000:]
+    view = swarm_bg("view", str(run), "--port", str(_port()))
+    try:
+        url = _serving(view)
+        page = browser.new_page(viewport={"width": 1300, "height": 760})
+        page.goto(url)
+        page.wait_for_function("window.view && window.view.ready && window.view.frames > 5",
+                               timeout=30000)
+        page.evaluate("window.view.pause()")
+        n = page.evaluate("window.view.frames")
+        time.sleep(1.0)
+        assert page.evaluate("window.view.frames") == n  # paused: nothing drawn
+        truth = [json.loads(line) for line in (run / "truth.jsonl").read_text().splitlines()]
+        page.evaluate(f"window.view.seek({len(truth) - 1})")
+        frame = _robots_drawn_where_the_frame_says(page)
+        assert frame["tick"] == truth[-1]["tick"] and len(frame["robots"]) == 6
+        delivered = [e for e in events(run) if e["kind"] == "delivered" and e["t"] <= frame["t"]]
+        ticker = page.evaluate("window.view.ticker")
+        assert len([line for line in ticker if " delivered " in line]) == len(delivered) > 0
+        page.evaluate("window.view.seek(0)")  # back to the start: the counts start again
+        assert page.evaluate("window.view.drawn.tick") == truth[0]["tick"]
+        assert not any(" delivered " in line for line in page.evaluate("window.view.ticker"))
+    finally:
+        view.terminate()
+        view.wait(30)
+
+
+def test_view_refuses_a_directory_that_is_not_a_run(tmp_path):
+    out = swarm("view", str(tmp_path))
+    assert out.returncode == 2 and out.stderr.startswith("error:") and "config.toml" in out.stderr
