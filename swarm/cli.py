@@ -253,6 +253,8 @@ def demo(
     run_dir: Annotated[Path | None, typer.Option(
         help="Where to write the run (default: runs/demo-<time>).")] = None,
     gif: Annotated[bool, typer.Option(help="Draw the run as an animated GIF (run.gif).")] = True,
+    view: Annotated[bool, typer.Option(help="Serve the live view of the run (swarm view).")] = True,
+    port: Annotated[int, typer.Option(help="Port of the live view.")] = 8080,
 ) -> None:
     """Six robots that learn their strategy and imitate each other on §8.6.1's field
     (configs/demo.toml), run in this process at lockstep speed; then what they learned, the run
@@ -279,6 +281,7 @@ def demo(
     console.print(f"{len(sc.robots)} learning, imitating robots on §8.6.1's field: red and "
                   "yellow pay 20, black 10,000 (far away); "
                   f"{sim_seconds:.0f} simulated s, seed {sc.scenario.seed}")
+    server = _demo_view(rd, port, console) if view else None
     stop = threading.Event()
     old = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -297,6 +300,8 @@ def demo(
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
+        if server is not None:
+            server.should_exit = True
     data = what_was_learned(rd)
     render(data, console)
     (rd / "learned.json").write_text(_json.dumps(data, indent=1))
@@ -307,8 +312,34 @@ def demo(
         console.print(f"animation: {rd / 'run.gif'} ({n} frames)")
     summary = _json.loads((rd / "summary.json").read_text())
     console.print(f"run directory: {rd} ({summary['sim_seconds']:.0f} simulated s in "
-                  f"{summary['wall_seconds']:.0f} wall s); `swarm imitation {rd}` shows what "
-                  "each robot recognised of the others")
+                  f"{summary['wall_seconds']:.0f} wall s); `swarm view {rd}` plays it again, "
+                  f"`swarm imitation {rd}` shows what each robot recognised of the others")
+
+
+def _demo_view(run_dir: Path, port: int, console):
+    """Serve `swarm view` of the demo's run directory (followed as it is written) in a thread;
+    the uvicorn server, or None (with a note) when the port is taken."""
+    import socket
+
+    from swarm.view.feed import RunDirFeed
+    from swarm.view.server import make_app
+
+    with socket.socket() as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            console.print(f"(live view: port {port} is taken; give --port, or --no-view)")
+            return None
+    import uvicorn
+
+    server = uvicorn.Server(uvicorn.Config(make_app(RunDirFeed(run_dir)), host="127.0.0.1",
+                                           port=port, log_level="warning", lifespan="on"))
+    threading.Thread(target=server.run, name="view", daemon=True).start()
+    deadline = time.monotonic() + 10.0
+    while not server.started and time.monotonic() < deadline:
+        time.sleep(0.05)
+    console.print(f"watch it live: http://127.0.0.1:{port}/")
+    return server
 
 
 @app.command()
@@ -327,20 +358,27 @@ def view(
     host: Annotated[str, typer.Option(help="Address to serve the page on.")] = "127.0.0.1",
     port: Annotated[int, typer.Option(help="Port to serve the page on.")] = 8080,
     max_fps: Annotated[float, typer.Option(help="Live frames per second per page, at most.")] = 10.0,
+    follow: Annotated[bool, typer.Option(
+        help="With RUN_DIR: show the run live as it is written, instead of playing it.")] = False,
     connect_timeout: ConnectTimeoutOpt = 5.0,
     zenoh_config: ZenohCfgOpt = None,
 ) -> None:
     """Serve a web page that shows a fleet live (arena, robots with LED and trail, per-robot
     table, event ticker) or plays a recorded run with play, pause and seek. Read-only: it only
     subscribes (secure mode: --zenoh-config RUN_DIR/secrets/monitor.json5 --fleet NAME)."""
-    from swarm.view.feed import LiveFeed, Recording
+    from swarm.view.feed import LiveFeed, Recording, RunDirFeed
     from swarm.view.server import serve
 
     if not 0 < port < 65536:
         raise SwarmError(f"--port: {port} is out of range; use 1-65535")
     if not max_fps > 0:
         raise SwarmError(f"--max-fps: {max_fps} is out of range; use a positive number")
-    if run_dir is not None:
+    if run_dir is not None and follow:
+        if not run_dir.is_dir():
+            raise SwarmError(f"{run_dir}: no such run directory")
+        source = RunDirFeed(run_dir)
+        what = f"run {run_dir} as it is written"
+    elif run_dir is not None:
         source = Recording(run_dir)
         what = f"run {run_dir}"
     else:

@@ -149,6 +149,8 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
                         delivered[ev.robot] += 1
                 if files and sim.tick % truth_every == 0:
                     files.truth.write(json.dumps(files.truth_record(sim.truth())) + "\n")
+                    files.truth.flush()  # followed live by `swarm view RUN_DIR --follow`, `swarm demo`
+                    files.status.flush()
                 out.ticks, out.sim_seconds = sim.tick, sim.t
                 if on_tick is not None and on_tick(out, percs):
                     break

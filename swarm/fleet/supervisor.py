@@ -270,6 +270,8 @@ class Supervisor:
     def _on_truth(self, _key: str, tr: Truth) -> None:
         with self._lock:
             self._truth_file.write(json.dumps(truth_record(tr)) + "\n")
+            self._truth_file.flush()  # followed live by `swarm view RUN_DIR --follow`
+            self._status_file.flush()
             self.tick, self.sim_t = max(self.tick, tr.tick), max(self.sim_t, tr.t)
 
     def _on_alive(self, role: str, ident: str, present: bool) -> None:

@@ -9,12 +9,15 @@ one `scene`: the arena, the bases with their colours and values, and the robots'
 - `Recording(run_dir)`: every record of a finished run, for play, pause and seek in the page.
 - `LiveFeed`: subscribes to a fleet's truth, status and events through `swarm.bus.node.Node`
   (zenoh stays behind swarm/bus) and hands each record to a callback, from Zenoh's threads.
-  The latest truth, every robot's latest status and the last events are kept for a page that
-  connects later.
+- `RunDirFeed`: follows a run directory as it is written (`swarm view RUN_DIR --follow`, and
+  `swarm demo`, whose one-process run has no bus), from a thread.
+Both keep the latest truth, every robot's latest status and the last events for a page that
+connects later.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import threading
 from collections import deque
@@ -78,26 +81,16 @@ class Recording:
                 "events": events}
 
 
-class LiveFeed:
-    """A live fleet's truth, status and events, as records, to `on_record(kind, record)`."""
+class _Feed:
+    """Records as they come, to `on_record(kind, record)`; the latest kept for late pages."""
 
-    def __init__(self, connect: str, fleet: str, sc: Scenario | None = None,
-                 zenoh_config: str | None = None, connect_timeout: float = 5.0):
-        from swarm.bus.session import SessionSpec
-
-        self.spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
-                                config_file=zenoh_config)
-        self.fleet = fleet
+    def __init__(self, sc: Scenario | None) -> None:
         self.scenario = sc
         self.truth: dict | None = None
         self.status: dict[str, dict] = {}
         self.events: deque[dict] = deque(maxlen=KEEP_EVENTS)
         self.on_record: Callable[[str, dict], None] | None = None
         self._lock = threading.Lock()
-        self._node = None
-
-    def scene(self) -> dict:
-        return {**scene(self.scenario), "mode": "live", "fleet": self.fleet}
 
     def snapshot(self) -> list[tuple[str, dict]]:
         """What a page that connects now gets first: the last truth, statuses and events."""
@@ -108,6 +101,83 @@ class LiveFeed:
                 out.append(("truth", self.truth))
         return out
 
+    def _record(self, kind: str, rec: dict) -> None:
+        with self._lock:
+            if kind == "truth":
+                self.truth = rec
+            elif kind == "status":
+                self.status[rec["id"]] = rec
+            else:
+                self.events.append(rec)
+        cb = self.on_record
+        if cb is not None:
+            cb(kind, rec)
+
+
+class RunDirFeed(_Feed):
+    """A run directory being written (by `swarm up` of either engine): its new lines, live."""
+
+    FILES = (("truth", "truth.jsonl"), ("status", "status.jsonl"), ("event", "events.jsonl"))
+
+    def __init__(self, run_dir: Path, poll: float = 0.1):
+        self.run_dir = Path(run_dir)
+        cfg = self.run_dir / "config.toml"
+        super().__init__(cfgmod.load(cfg) if cfg.is_file() else None)
+        self.poll = poll
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def scene(self) -> dict:
+        return {**scene(self.scenario), "mode": "live", "fleet": str(self.run_dir)}
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._follow, name="view-follow", daemon=True)
+        self._thread.start()
+
+    def _follow(self) -> None:
+        offsets = {name: 0 for _, name in self.FILES}
+        rest = {name: "" for _, name in self.FILES}
+        while not self._stop.is_set():
+            for kind, name in self.FILES:
+                path = self.run_dir / name
+                if not path.is_file():
+                    continue
+                with path.open() as f:
+                    f.seek(offsets[name])
+                    chunk = f.read()
+                    offsets[name] = f.tell()
+                lines = (rest[name] + chunk).split("\n")
+                rest[name] = lines.pop()  # a line not yet finished
+                for line in lines:
+                    if line.strip():
+                        with contextlib.suppress(json.JSONDecodeError):
+                            rec = json.loads(line)
+                            rec.pop("wall", None)
+                            self._record(kind, rec)
+            self._stop.wait(self.poll)
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+
+
+class LiveFeed(_Feed):
+    """A live fleet's truth, status and events, from the bus, as records."""
+
+    def __init__(self, connect: str, fleet: str, sc: Scenario | None = None,
+                 zenoh_config: str | None = None, connect_timeout: float = 5.0):
+        from swarm.bus.session import SessionSpec
+
+        super().__init__(sc)
+        self.spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
+                                config_file=zenoh_config)
+        self.fleet = fleet
+        self._node = None
+
+    def scene(self) -> dict:
+        return {**scene(self.scenario), "mode": "live", "fleet": self.fleet}
+
     def start(self) -> None:
         from swarm.bus.node import Node
         from swarm.fleet.supervisor import status_record, truth_record
@@ -116,33 +186,12 @@ class LiveFeed:
         self._node = node = Node(self.spec, self.fleet)
         k = node.keys
 
-        def on_truth(_key: str, tr: Truth) -> None:
-            rec = truth_record(tr)
-            with self._lock:
-                self.truth = rec
-            self._emit("truth", rec)
-
-        def on_status(_key: str, st: RobotStatus) -> None:
-            rec = status_record(st)
-            with self._lock:
-                self.status[st.id] = rec
-            self._emit("status", rec)
-
-        def on_event(_key: str, ev: WorldEvent) -> None:
-            rec = {"kind": ev.kind, "tick": ev.tick, "t": ev.t, "robot": ev.robot,
-                   "object": ev.object, "base": ev.base, "detail": dict(ev.detail)}
-            with self._lock:
-                self.events.append(rec)
-            self._emit("event", rec)
-
-        node.subscribe(k.truth(), Truth, on_truth)
-        node.subscribe(k.all_status(), RobotStatus, on_status)
-        node.subscribe(k.events(), WorldEvent, on_event)
-
-    def _emit(self, kind: str, rec: dict) -> None:
-        cb = self.on_record
-        if cb is not None:
-            cb(kind, rec)
+        node.subscribe(k.truth(), Truth, lambda _k, tr: self._record("truth", truth_record(tr)))
+        node.subscribe(k.all_status(), RobotStatus,
+                       lambda _k, st: self._record("status", status_record(st)))
+        node.subscribe(k.events(), WorldEvent, lambda _k, ev: self._record("event", {
+            "kind": ev.kind, "tick": ev.tick, "t": ev.t, "robot": ev.robot, "object": ev.object,
+            "base": ev.base, "detail": dict(ev.detail)}))
 
     def close(self) -> None:
         if self._node is not None:

@@ -22,7 +22,7 @@ from starlette.responses import FileResponse, JSONResponse
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
-from swarm.view.feed import LiveFeed, Recording
+from swarm.view.feed import LiveFeed, Recording, RunDirFeed
 
 STATIC = Path(__file__).resolve().parent / "static"
 
@@ -44,7 +44,7 @@ class _Page:
         self.wake.set()
 
 
-def make_app(source: Recording | LiveFeed, max_fps: float = 10.0) -> Starlette:
+def make_app(source: Recording | LiveFeed | RunDirFeed, max_fps: float = 10.0) -> Starlette:
     pages: set[_Page] = set()
     loop_box: list[asyncio.AbstractEventLoop] = []
 
@@ -61,7 +61,7 @@ def make_app(source: Recording | LiveFeed, max_fps: float = 10.0) -> Starlette:
 
     async def ws(websocket: WebSocket):
         await websocket.accept()
-        if not isinstance(source, LiveFeed):
+        if not isinstance(source, (LiveFeed, RunDirFeed)):
             await websocket.close(code=1000)
             return
         page = _Page()
@@ -92,13 +92,13 @@ def make_app(source: Recording | LiveFeed, max_fps: float = 10.0) -> Starlette:
     @contextlib.asynccontextmanager
     async def lifespan(_app):
         loop_box.append(asyncio.get_running_loop())
-        if isinstance(source, LiveFeed):
+        if isinstance(source, (LiveFeed, RunDirFeed)):
             source.on_record = on_record
             source.start()
         try:
             yield
         finally:
-            if isinstance(source, LiveFeed):
+            if isinstance(source, (LiveFeed, RunDirFeed)):
                 source.on_record = None
                 source.close()
 
@@ -107,7 +107,7 @@ def make_app(source: Recording | LiveFeed, max_fps: float = 10.0) -> Starlette:
                      lifespan=lifespan)
 
 
-def serve(source: Recording | LiveFeed, host: str = "127.0.0.1", port: int = 8080,
+def serve(source: Recording | LiveFeed | RunDirFeed, host: str = "127.0.0.1", port: int = 8080,
           max_fps: float = 10.0, on_ready=None) -> None:
     """Serve the page until interrupted (Ctrl-C)."""
     import uvicorn

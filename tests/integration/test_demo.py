@@ -4,17 +4,30 @@ then what they learned and an animated GIF."""
 from __future__ import annotations
 
 import json
+import subprocess
 
 import pytest
 from PIL import Image
 
-from tests.integration.conftest import events, swarm
+from tests.integration.conftest import events, free_port, swarm, swarm_bg
 
 
 @pytest.mark.timeout(600)
-def test_demo_runs_learners_that_imitate_and_says_what_they_learned(tmp_path):
+def test_demo_runs_learners_that_imitate_and_says_what_they_learned(tmp_path, browser):
     rd = tmp_path / "demo"
-    out = swarm("demo", "--sim-seconds", "150", "--run-dir", str(rd), timeout=500)
+    proc = swarm_bg("demo", "--sim-seconds", "150", "--run-dir", str(rd), "--port", str(free_port()))
+    url = None
+    for line in proc.stdout:
+        if "watch it live:" in line:
+            url = line.split("watch it live:", 1)[1].strip()
+            break
+    assert url, proc.stderr.read()[-2000:]
+    page = browser.new_page(viewport={"width": 1300, "height": 760})
+    page.goto(url)  # the live view of the one-process run, followed from its run directory
+    page.wait_for_function("window.view && window.view.ready && window.view.frames > 3 && "
+                           "document.querySelectorAll('#robots tbody tr').length == 6", timeout=120000)
+    rest, err = proc.communicate(timeout=500)
+    out = subprocess.CompletedProcess(proc.args, proc.returncode, rest, err)
     assert out.returncode == 0, out.stderr[-2000:]
     learned = json.loads((rd / "learned.json").read_text())
     assert len(learned["robots"]) == 6

@@ -6,23 +6,13 @@ from __future__ import annotations
 
 import io
 import json
-import shutil
-import socket
 import subprocess
 import time
 
 import pytest
 from PIL import Image
 
-from tests.integration.conftest import CONFIGS, events, swarm, swarm_bg
-
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-
-
-def _port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from tests.integration.conftest import CONFIGS, events, free_port, swarm, swarm_bg
 
 
 def _serving(proc: subprocess.Popen, timeout: float = 60.0) -> str:
@@ -35,17 +25,6 @@ def _serving(proc: subprocess.Popen, timeout: float = 60.0) -> str:
         if proc.poll() is not None:
             pytest.fail(f"swarm view exited {proc.returncode}: {proc.stderr.read()[-2000:]}")
     pytest.fail("swarm view did not start serving")
-
-
-@pytest.fixture
-def browser():
-    assert CHROMIUM, "chromium is not installed (make test installs it with apt-get)"
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
-        yield b
-        b.close()
 
 
 def _robots_drawn_where_the_frame_says(page) -> dict:
@@ -68,7 +47,7 @@ def test_live_view_of_a_fleet(tmp_path, endpoint, browser):
                      "--run-dir", str(run), "--quiet", "--seed", "3")
     view = None
     try:
-        port = _port()
+        port = free_port()
         view = swarm_bg("view", "--connect", endpoint, "--config", str(CONFIGS / "ctf3.toml"),
                         "--port", str(port))
         url = _serving(view)
@@ -110,7 +89,7 @@ def test_recorded_run_plays_pauses_and_seeks(tmp_path, browser):
     out = swarm("up", str(CONFIGS / "ctf3.toml"), "--engine", "inproc", "--sim-seconds", "200",
                 "--run-dir", str(run), "--seed", "2")
     assert out.returncode == 0, out.stderr[-2000:]
-    view = swarm_bg("view", str(run), "--port", str(_port()))
+    view = swarm_bg("view", str(run), "--port", str(free_port()))
     try:
         url = _serving(view)
         page = browser.new_page(viewport={"width": 1300, "height": 760})
