@@ -58,6 +58,20 @@ def _jsonl(path: Path) -> list[dict]:
     return out
 
 
+def recognitions(run_dir: Path) -> dict[str, dict]:
+    """Each imitating robot's last recognition (`swarm imitation`'s timeline: demonstrator,
+    span, best-voted skill per stretch) from the run's knowledge checkpoints; {} without any."""
+    from swarm.experiment.recognition import logs
+
+    try:
+        found = logs(run_dir)
+    except SwarmError:
+        return {}
+    return {rid: {k: entries[-1].get(k) for k in ("demonstrator", "t_start", "t_end", "timeline",
+                                                    "imported")}
+            for rid, entries in found.items() if entries}
+
+
 class Recording:
     """A finished (or still growing) run directory, read whole."""
 
@@ -72,6 +86,9 @@ class Recording:
 
     def scene(self) -> dict:
         return {**scene(self.scenario), "mode": "recording"}
+
+    def recognitions(self) -> dict[str, dict]:
+        return recognitions(self.run_dir)
 
     def records(self) -> dict:
         """Every truth, status and event record, as the files hold them (wall fields dropped)."""
@@ -130,6 +147,9 @@ class RunDirFeed(_Feed):
     def scene(self) -> dict:
         return {**scene(self.scenario), "mode": "live", "fleet": str(self.run_dir)}
 
+    def recognitions(self) -> dict[str, dict]:
+        return recognitions(self.run_dir)
+
     def start(self) -> None:
         self._thread = threading.Thread(target=self._follow, name="view-follow", daemon=True)
         self._thread.start()
@@ -177,6 +197,10 @@ class LiveFeed(_Feed):
 
     def scene(self) -> dict:
         return {**scene(self.scenario), "mode": "live", "fleet": self.fleet}
+
+    def recognitions(self) -> dict[str, dict]:
+        """Not on the bus (knowledge checkpoints stay with each robot process)."""
+        return {}
 
     def start(self) -> None:
         from swarm.bus.node import Node

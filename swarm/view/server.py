@@ -7,8 +7,11 @@ no build step) asks `GET /api/scene` for the arena and then either
   `max_fps` times a second per page (the latest one wins when the fleet runs faster);
 - recording: fetches `GET /api/recording` (every truth, status and event record of the run) once
   and plays it in the page, with play, pause, seek and speed.
-Messages are JSON objects {"kind": "truth" | "status" | "event", "data": record}, the records in
-the run directory's line format (feed.py).
+`GET /api/recognitions` gives each imitating robot's last recognition (the timeline `swarm
+imitation` draws) from the run's knowledge checkpoints, for a run directory (recorded or
+followed); a fleet seen only through the bus has none there. Messages are JSON objects
+{"kind": "truth" | "status" | "event", "data": record}, the records in the run directory's
+line format (feed.py).
 """
 
 from __future__ import annotations
@@ -59,6 +62,9 @@ def make_app(source: Recording | LiveFeed | RunDirFeed, max_fps: float = 10.0) -
             return JSONResponse({"error": "live view: no recording"}, status_code=404)
         return JSONResponse(source.records())
 
+    async def recognition(_request):
+        return JSONResponse(await asyncio.to_thread(source.recognitions))
+
     async def ws(websocket: WebSocket):
         await websocket.accept()
         if not isinstance(source, (LiveFeed, RunDirFeed)):
@@ -103,7 +109,8 @@ def make_app(source: Recording | LiveFeed | RunDirFeed, max_fps: float = 10.0) -
                 source.close()
 
     return Starlette(routes=[Route("/", index), Route("/api/scene", scene),
-                             Route("/api/recording", recording), WebSocketRoute("/ws", ws)],
+                             Route("/api/recording", recording), Route("/api/recognitions", recognition),
+                             WebSocketRoute("/ws", ws)],
                      lifespan=lifespan)
 
 

@@ -40,6 +40,20 @@ def test_demo_runs_learners_that_imitate_and_says_what_they_learned(tmp_path, br
         assert gif.n_frames > 10
     assert "deliveries per base over time" in out.stdout and str(rd) in out.stdout
     assert "per robot" in out.stdout and "imported" in out.stdout
+    # played back, the view shows each imitating robot's last recognition (`swarm imitation`'s)
+    view = swarm_bg("view", str(rd), "--port", str(free_port()))
+    try:
+        url = next(line.split(" on ", 1)[1].split()[0] for line in view.stdout if "swarm view:" in line)
+        page.goto(url)
+        page.wait_for_function("window.view && window.view.ready && "
+                               "document.querySelectorAll('#robots .seg').length > 0", timeout=30000)
+        shown = page.evaluate("window.view.recognitions")
+        logs = {f.stem: json.loads(f.read_text())["controller"]["imitation"]["log"]
+                for f in (rd / "knowledge").glob("*.json")}
+        assert shown and all(shown[r]["timeline"] == logs[r][-1]["timeline"] for r in shown)
+    finally:
+        view.terminate()
+        view.wait(30)
 
 
 def test_demo_refuses_a_directory_that_holds_a_run(tmp_path):
