@@ -10,7 +10,7 @@ export MKL_NUM_THREADS=1
 # pytest workers (pytest-xdist); tests/conftest.py orders and groups the tests
 JOBS ?= 2
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean docker-demo docker-test
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -37,6 +37,15 @@ test: $(TEST_STAMP)
 
 lint: $(TEST_STAMP)
 	$(BIN)/ruff check swarm world tests
+
+# containers (Docker + compose v2; ../shared/tools/docker-engine.sh sets them up without Docker Hub)
+docker-demo:
+	mkdir -p runs/compose
+	SWARM_UID=$$(id -u) SWARM_GID=$$(id -g) docker compose -f docker/compose.demo.yaml up --build
+
+docker-test: $(TEST_STAMP)
+	mkdir -p runs/compose
+	$(BIN)/python -m pytest -q -p no:cacheprovider docker/test_compose.py
 
 bench: $(STAMP)
 	$(BIN)/swarm bench world --robots 1,10,20,50

@@ -269,7 +269,12 @@ def demo(
 
     if not sim_seconds > 0:
         raise SwarmError(f"--sim-seconds: {sim_seconds} is out of range; use a positive number")
-    sc = _load(DEMO_CONFIG, seed, False)
+    where = [DEMO_CONFIG, Path.cwd() / "configs" / "demo.toml"]
+    found = next((p for p in where if p.is_file()), None)
+    if found is None:
+        raise SwarmError(f"no configs/demo.toml (looked in {', '.join(str(p.parent) for p in where)}); "
+                         "run from the repository")
+    sc = _load(found, seed, False)
     rd = run_dir or Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
     if (rd / "events.jsonl").exists():
         raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
@@ -582,6 +587,9 @@ def world(
         help="Where to write arena.png and the state snapshots (world_state.json).")] = None,
     resume_tick: Annotated[int | None, typer.Option(
         help="Go on from RUN_DIR/world_state.json with the clock at this tick (a restart).")] = None,
+    resume: Annotated[bool, typer.Option(
+        help="Go on from RUN_DIR/world_state.json at its own tick when there is one, else start "
+             "afresh (a world restarted by docker compose).")] = False,
     zenoh_config: ZenohCfgOpt = None,
     connect_timeout: ConnectTimeoutOpt = 5.0,
 ) -> None:
@@ -605,12 +613,17 @@ def world(
     sc = _load(config, seed, realtime)
     if episodes is not None and episodes < 1:
         raise SwarmError(f"--episodes: {episodes} is out of range; use a positive integer")
+    if resume_tick is not None and (run_dir is None or resume_tick < 0):
+        raise SwarmError("--resume-tick needs --run-dir (where world_state.json is) and a tick >= 0")
+    if resume:
+        if run_dir is None:
+            raise SwarmError("--resume needs --run-dir (where world_state.json is)")
+        if resume_tick is None and (run_dir / "world_state.json").exists():
+            resume_tick = 0  # the snapshot's own tick (the clock never goes back)
     with Node(_client_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:
         from world.process import WorldProcess
 
-        if resume_tick is not None and (run_dir is None or resume_tick < 0):
-            raise SwarmError("--resume-tick needs --run-dir (where world_state.json is) and a tick >= 0")
         wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes, stop,
                           resume_tick=resume_tick)
         running.append(wp)

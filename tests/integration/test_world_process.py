@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import threading
 
 import pytest
@@ -65,3 +66,28 @@ def test_late_robot_keeps_its_command_and_is_recorded(tmp_path, endpoint):
     assert answered == [t for t in range(20) if t not in silent]
     # the command of tick 4 (half speed ahead) was kept while the robot was late
     assert speed[8] > 0.05 and abs(speed[8] - speed[5]) < 0.03
+
+
+@pytest.mark.timeout(300)
+def test_world_resume_goes_on_from_the_snapshot_when_there_is_one(tmp_path, endpoint):
+    """`swarm world --resume` (docker compose restarts): from RUN_DIR/world_state.json at its
+    own tick; without a snapshot it starts afresh; without --run-dir it refuses."""
+    cfg = config(tmp_path)
+    rd = tmp_path / "run"
+    assert swarm("up", cfg, "--sim-seconds", "30", "--run-dir", str(rd), "--quiet").returncode == 0
+    snap = json.loads((rd / "world_state.json").read_text())
+    with Node(SessionSpec(mode="router", listen=(endpoint,)), "ctf1"):
+        robot = swarm_bg("robot", cfg, "--id", "r1", "--connect", endpoint)
+        try:
+            again = swarm("world", cfg, "--connect", endpoint, "--run-dir", str(rd), "--resume",
+                          "--sim-seconds", str(snap["sim"]["tick"] / 10 + 5))
+            fresh = swarm("world", cfg, "--connect", endpoint, "--run-dir", str(tmp_path / "new"),
+                          "--resume", "--sim-seconds", "3")
+        finally:
+            robot.terminate()
+            robot.wait(30)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert f"world resumed from its snapshot of tick {snap['sim']['tick']}" in again.stderr
+    assert fresh.returncode == 0 and "resumed" not in fresh.stderr
+    bad = swarm("world", cfg, "--connect", endpoint, "--resume")
+    assert bad.returncode == 2 and "--resume needs --run-dir" in bad.stderr
