@@ -615,6 +615,11 @@ def world(
         raise SwarmError(f"--episodes: {episodes} is out of range; use a positive integer")
     if resume_tick is not None and (run_dir is None or resume_tick < 0):
         raise SwarmError("--resume-tick needs --run-dir (where world_state.json is) and a tick >= 0")
+    if run_dir is not None:
+        try:
+            run_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise SwarmError(f"--run-dir {run_dir}: cannot create it ({e.strerror})") from None
     if resume:
         if run_dir is None:
             raise SwarmError("--resume needs --run-dir (where world_state.json is)")

@@ -89,5 +89,6 @@ def test_world_resume_goes_on_from_the_snapshot_when_there_is_one(tmp_path, endp
     assert again.returncode == 0, again.stderr[-2000:]
     assert f"world resumed from its snapshot of tick {snap['sim']['tick']}" in again.stderr
     assert fresh.returncode == 0 and "resumed" not in fresh.stderr
+    assert (tmp_path / "new" / "world_state.json").exists()  # --run-dir made when missing
     bad = swarm("world", cfg, "--connect", endpoint, "--resume")
     assert bad.returncode == 2 and "--resume needs --run-dir" in bad.stderr
