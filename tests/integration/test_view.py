@@ -30,13 +30,18 @@ def _serving(proc: subprocess.Popen, timeout: float = 60.0) -> str:
 def _robots_drawn_where_the_frame_says(page) -> dict:
     """Screenshot the canvas; every robot of the frame the page drew has its outline (black) or
     fill (LED colour, not white) at its pixel. Returns that frame."""
+    page.evaluate("window.view.frozen = true")  # no redraw between reading and screenshot
     frame = page.evaluate("window.view.drawn")
     png = page.locator("#arena").screenshot()
     img = Image.open(io.BytesIO(png)).convert("RGB")
+    sx = img.width / page.evaluate("document.getElementById('arena').width")  # CSS / canvas pixels
+    sy = img.height / page.evaluate("document.getElementById('arena').height")
     for rid, x, y, _yaw, _led in frame["robots"]:
         px, py, k = page.evaluate(f"window.view.toPixel({x}, {y})")
-        near = [img.getpixel((int(px) + dx, int(py) + dy)) for dx in (-2, 0, 2) for dy in (-2, 0, 2)]
+        near = [img.getpixel((int(px * sx) + dx, int(py * sy) + dy))
+                for dx in (-2, 0, 2) for dy in (-2, 0, 2)]
         assert any(c != (255, 255, 255) for c in near), f"no robot drawn at {rid}'s place"
+    page.evaluate("window.view.frozen = false")
     return frame
 
 
@@ -66,6 +71,9 @@ def test_live_view_of_a_fleet(tmp_path, endpoint, browser):
         for line in shown:
             t = float(line.split()[0][2:])
             assert any(abs(e["t"] - t) < 0.051 and e["robot"] in line for e in got), line
+        late = [e for e in events(run) if e["kind"] == "late"]
+        assert page.locator("#late").inner_text().startswith("late commands ")
+        assert int(page.locator("#late").inner_text().split()[-1]) <= len(late)
         rows = page.locator("#robots tbody tr").all_inner_texts()
         assert sum("scripted" in r for r in rows) == 6  # the controllers, from the robots' status
     finally:
