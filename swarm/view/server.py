@@ -21,7 +21,7 @@ import contextlib
 from pathlib import Path
 
 from starlette.applications import Starlette
-from starlette.responses import FileResponse, JSONResponse
+from starlette.responses import FileResponse, JSONResponse, Response
 from starlette.routing import Route, WebSocketRoute
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
@@ -53,6 +53,9 @@ def make_app(source: Recording | LiveFeed | RunDirFeed, max_fps: float = 10.0) -
 
     async def index(_request):
         return FileResponse(STATIC / "index.html")
+
+    async def favicon(_request):
+        return Response(status_code=204)
 
     async def scene(_request):
         return JSONResponse(source.scene())
@@ -108,7 +111,7 @@ def make_app(source: Recording | LiveFeed | RunDirFeed, max_fps: float = 10.0) -
                 source.on_record = None
                 source.close()
 
-    return Starlette(routes=[Route("/", index), Route("/api/scene", scene),
+    return Starlette(routes=[Route("/", index), Route("/favicon.ico", favicon), Route("/api/scene", scene),
                              Route("/api/recording", recording), Route("/api/recognitions", recognition),
                              WebSocketRoute("/ws", ws)],
                      lifespan=lifespan)
