@@ -6,11 +6,13 @@ iproute2, no netns support)."""
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import shutil
 import subprocess
 import sys
+import time
 import uuid
 
 import pytest
@@ -98,3 +100,64 @@ def test_robots_in_other_namespaces_deliver_through_a_router_reached_by_address(
     assert "'late': 0.0" in found.group(0), "both robots answered every tick across the links"
     for rid in ("r1", "r2"):
         assert "alive" in (tmp_path / f"{rid}.log").read_text()
+
+
+PAGE = """
+import json, sys
+from playwright.sync_api import sync_playwright
+with sync_playwright() as p:
+    b = p.chromium.launch(executable_path=sys.argv[2], args=["--no-sandbox"])
+    page = b.new_page()
+    page.goto(sys.argv[1])
+    page.wait_for_function("window.view && window.view.ready && "
+                           "document.querySelectorAll('#robots tbody tr').length == 6 && "
+                           "window.view.ticker.some(l => l.includes(' delivered '))", timeout=180000)
+    print(json.dumps({"rows": page.locator("#robots tbody tr").count(),
+                      "ticker": page.evaluate("window.view.ticker")}))
+    b.close()
+"""
+
+
+def test_the_view_on_another_host_shows_the_fleet(hosts, tmp_path):
+    """`swarm view --connect tcp/<hub>:7447` in namespace h1, a browser there too, the fleet in
+    the hub: the page shows its six robots and a delivery the world made."""
+    from tests.integration.conftest import CHROMIUM
+
+    assert CHROMIUM, "chromium is not installed (make test installs it with apt-get)"
+    hub, _ = hosts["hub"]
+    ns, addr = hosts["h1"]
+    logs = {n: open(tmp_path / f"{n}.log", "w") for n in ("up", "view")}
+    run = tmp_path / "run"
+    procs = []
+    try:
+        procs.append(_in(hub, "up", str(CONFIGS / "ctf3.toml"), "--listen", "tcp/0.0.0.0:7447",
+                         "--sim-seconds", "900", "--quiet", "--run-dir", str(run), log=logs["up"]))
+        procs.append(_in(ns, "view", "--connect", f"tcp/{addr}:7447", "--config",
+                         str(CONFIGS / "ctf3.toml"), "--port", "8080", "--connect-timeout", "30",
+                         log=logs["view"]))
+        deadline = time.monotonic() + 90
+        while "swarm view:" not in (tmp_path / "view.log").read_text():
+            assert time.monotonic() < deadline and procs[-1].poll() is None, \
+                (tmp_path / "view.log").read_text()[-2000:]
+            time.sleep(0.2)
+        page = subprocess.run(["ip", "netns", "exec", ns, sys.executable, "-c", PAGE,
+                               "http://127.0.0.1:8080/", CHROMIUM], capture_output=True, text=True,
+                              env=ENV, cwd=ROOT, timeout=300)
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(60)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        for f in logs.values():
+            f.close()
+    assert page.returncode == 0, page.stderr[-2000:] + (tmp_path / "view.log").read_text()[-2000:]
+    seen = json.loads(page.stdout.strip().splitlines()[-1])
+    assert seen["rows"] == 6
+    delivered = [e for e in (json.loads(line) for line in
+                             (run / "events.jsonl").read_text().splitlines()) if e["kind"] == "delivered"]
+    shown = [line for line in seen["ticker"] if " delivered " in line]
+    assert shown and all(any(e["robot"] in line and abs(e["t"] - float(line.split()[0][2:])) < 0.051
+                             for e in delivered) for line in shown)
