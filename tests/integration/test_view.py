@@ -126,3 +126,31 @@ def test_recorded_run_plays_pauses_and_seeks(tmp_path, browser):
 def test_view_refuses_a_directory_that_is_not_a_run(tmp_path):
     out = swarm("view", str(tmp_path))
     assert out.returncode == 2 and out.stderr.startswith("error:") and "config.toml" in out.stderr
+
+
+@pytest.mark.timeout(400)
+def test_live_view_of_a_secure_fleet_with_the_monitors_credentials(tmp_path, endpoint, browser):
+    from tests.integration.conftest import wait_for_files
+
+    run = tmp_path / "run"
+    fleet = swarm_bg("up", str(CONFIGS / "ctf3.toml"), "--secure", "--sim-seconds", "900",
+                     "--listen", endpoint, "--run-dir", str(run), "--quiet")
+    view = None
+    try:
+        monitor = run / "secrets" / "monitor.json5"
+        (run / "secrets").mkdir(parents=True, exist_ok=True)
+        wait_for_files(run / "secrets", monitor.exists, 60, f"{monitor} to appear")
+        view = swarm_bg("view", "--connect", endpoint, "--fleet", "ctf3", "--zenoh-config",
+                        str(monitor), "--config", str(CONFIGS / "ctf3.toml"), "--port", str(free_port()))
+        page = browser.new_page(viewport={"width": 1300, "height": 760})
+        page.goto(_serving(view))
+        page.wait_for_function("window.view && window.view.ready && "
+                               "document.querySelectorAll('#robots tbody tr').length == 6 && "
+                               "window.view.ticker.some(l => l.includes(' delivered '))",
+                               timeout=240000)
+    finally:
+        if view is not None:
+            view.terminate()
+            view.wait(30)
+        fleet.terminate()
+        fleet.wait(60)
