@@ -403,6 +403,7 @@ def view(
             name = found[0]
         source = LiveFeed(connect, name, sc, str(zenoh_config) if zenoh_config else None,
                           connect_timeout)
+        source.start()  # an unreachable router is a one-line error here, not a server traceback
         what = f"fleet {name} at {connect}"
     url = f"http://{host}:{port}/"
     try:

@@ -207,6 +207,8 @@ class LiveFeed(_Feed):
         from swarm.fleet.supervisor import status_record, truth_record
         from swarm.protocol import RobotStatus, Truth, WorldEvent
 
+        if self._node is not None:
+            return  # already open (the CLI opens it first, so that a bad --connect is one line)
         self._node = node = Node(self.spec, self.fleet)
         k = node.keys
 

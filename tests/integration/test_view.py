@@ -154,3 +154,10 @@ def test_live_view_of_a_secure_fleet_with_the_monitors_credentials(tmp_path, end
             view.wait(30)
         fleet.terminate()
         fleet.wait(60)
+
+
+def test_view_of_an_unreachable_router_is_one_line(tmp_path):
+    out = swarm("view", "--connect", f"tcp/127.0.0.1:{free_port()}", "--fleet", "x",
+                "--connect-timeout", "1", "--port", str(free_port()))
+    assert out.returncode == 2 and out.stderr.strip().startswith("error: router unreachable")
+    assert len(out.stderr.strip().splitlines()) == 1
