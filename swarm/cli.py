@@ -378,6 +378,14 @@ def view(
         raise SwarmError(f"--port: {port} is out of range; use 1-65535")
     if not max_fps > 0:
         raise SwarmError(f"--max-fps: {max_fps} is out of range; use a positive number")
+    import socket
+
+    with socket.socket() as s:
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise SwarmError(f"--port {port}: cannot serve on {host}:{port} ({e.strerror}); "
+                             "give another --port") from None
     if run_dir is not None and follow:
         if not run_dir.is_dir():
             raise SwarmError(f"{run_dir}: no such run directory")

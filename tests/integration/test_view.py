@@ -161,3 +161,14 @@ def test_view_of_an_unreachable_router_is_one_line(tmp_path):
                 "--connect-timeout", "1", "--port", str(free_port()))
     assert out.returncode == 2 and out.stderr.strip().startswith("error: router unreachable")
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_view_on_a_port_in_use_is_one_line(tmp_path):
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        out = swarm("view", str(tmp_path), "--port", str(s.getsockname()[1]))
+    assert out.returncode == 2 and out.stderr.startswith("error: --port ")
+    assert len(out.stderr.strip().splitlines()) == 1
