@@ -27,6 +27,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.config import Scenario
 from swarm.errors import SwarmError
+from swarm.fleet.summary import read_jsonl
 
 KEEP_EVENTS = 200
 """Events a live feed keeps for pages that connect later."""
@@ -42,20 +43,6 @@ def scene(sc: Scenario | None) -> dict:
                        "colour": list(b.colour), "value": b.value} for b in sc.world.bases],
             "robots": [{"id": r.id, "radius": max(r.morphology.chassis[:2]) / 2,
                         "controller": r.controller} for r in sc.robots]}
-
-
-def _jsonl(path: Path) -> list[dict]:
-    out = []
-    if not path.is_file():
-        return out
-    with path.open() as f:
-        for n, line in enumerate(f, 1):
-            if line.strip():
-                try:
-                    out.append(json.loads(line))
-                except json.JSONDecodeError:
-                    raise SwarmError(f"{path}:{n}: not a JSON line") from None
-    return out
 
 
 def recognitions(run_dir: Path) -> dict[str, dict]:
@@ -93,8 +80,8 @@ class Recording:
     def records(self) -> dict:
         """Every truth, status and event record, as the files hold them (wall fields dropped)."""
         rd = self.run_dir
-        events = [{k: v for k, v in e.items() if k != "wall"} for e in _jsonl(rd / "events.jsonl")]
-        return {"truth": _jsonl(rd / "truth.jsonl"), "status": _jsonl(rd / "status.jsonl"),
+        events = [{k: v for k, v in e.items() if k != "wall"} for e in read_jsonl(rd / "events.jsonl")]
+        return {"truth": read_jsonl(rd / "truth.jsonl"), "status": read_jsonl(rd / "status.jsonl"),
                 "events": events}
 
 
@@ -141,6 +128,8 @@ class RunDirFeed(_Feed):
         cfg = self.run_dir / "config.toml"
         super().__init__(cfgmod.load(cfg) if cfg.is_file() else None)
         self.poll = poll
+        self._offsets: dict[str, int] = {}
+        self._rest: dict[str, str] = {}
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -155,26 +144,32 @@ class RunDirFeed(_Feed):
         self._thread.start()
 
     def _follow(self) -> None:
-        offsets = {name: 0 for _, name in self.FILES}
-        rest = {name: "" for _, name in self.FILES}
         while not self._stop.is_set():
-            for kind, name in self.FILES:
-                path = self.run_dir / name
-                if not path.is_file():
-                    continue
-                with path.open() as f:
-                    f.seek(offsets[name])
-                    chunk = f.read()
-                    offsets[name] = f.tell()
-                lines = (rest[name] + chunk).split("\n")
-                rest[name] = lines.pop()  # a line not yet finished
-                for line in lines:
-                    if line.strip():
-                        with contextlib.suppress(json.JSONDecodeError):
-                            rec = json.loads(line)
-                            rec.pop("wall", None)
-                            self._record(kind, rec)
+            self.poll_once()
             self._stop.wait(self.poll)
+
+    def poll_once(self) -> int:
+        """Read what was appended to the three files since the last call; a line not yet
+        finished waits for its end. Returns how many records it handed on."""
+        n = 0
+        for kind, name in self.FILES:
+            path = self.run_dir / name
+            if not path.is_file():
+                continue
+            with path.open() as f:
+                f.seek(self._offsets.get(name, 0))
+                chunk = f.read()
+                self._offsets[name] = f.tell()
+            lines = (self._rest.get(name, "") + chunk).split("\n")
+            self._rest[name] = lines.pop()
+            for line in lines:
+                if line.strip():
+                    with contextlib.suppress(json.JSONDecodeError):
+                        rec = json.loads(line)
+                        rec.pop("wall", None)
+                        self._record(kind, rec)
+                        n += 1
+        return n
 
     def close(self) -> None:
         self._stop.set()

@@ -12,12 +12,11 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 import uuid
 
 import pytest
 
-from tests.integration.conftest import CONFIGS, ENV, ROOT
+from tests.integration.conftest import CONFIGS, ENV, ROOT, wait_for_files
 
 pytestmark = pytest.mark.integration
 
@@ -135,11 +134,8 @@ def test_the_view_on_another_host_shows_the_fleet(hosts, tmp_path):
         procs.append(_in(ns, "view", "--connect", f"tcp/{addr}:7447", "--config",
                          str(CONFIGS / "ctf3.toml"), "--port", "8080", "--connect-timeout", "30",
                          log=logs["view"]))
-        deadline = time.monotonic() + 90
-        while "swarm view:" not in (tmp_path / "view.log").read_text():
-            assert time.monotonic() < deadline and procs[-1].poll() is None, \
-                (tmp_path / "view.log").read_text()[-2000:]
-            time.sleep(0.2)
+        wait_for_files(tmp_path, lambda: "swarm view:" in (tmp_path / "view.log").read_text(), 90,
+                       "swarm view to serve", procs[-1])
         page = subprocess.run(["ip", "netns", "exec", ns, sys.executable, "-c", PAGE,
                                "http://127.0.0.1:8080/", CHROMIUM], capture_output=True, text=True,
                               env=ENV, cwd=ROOT, timeout=300)

@@ -15,6 +15,13 @@ from PIL import Image
 from tests.integration.conftest import CONFIGS, events, free_port, swarm, swarm_bg
 
 
+def _stop(*procs: subprocess.Popen | None) -> None:
+    for p in procs:
+        if p is not None:
+            p.terminate()
+            p.wait(60)
+
+
 def _serving(proc: subprocess.Popen, timeout: float = 60.0) -> str:
     """The URL `swarm view` prints once it serves."""
     deadline = time.monotonic() + timeout
@@ -77,11 +84,7 @@ def test_live_view_of_a_fleet(tmp_path, endpoint, browser):
         rows = page.locator("#robots tbody tr").all_inner_texts()
         assert sum("scripted" in r for r in rows) == 6  # the controllers, from the robots' status
     finally:
-        if view is not None:
-            view.terminate()
-            view.wait(30)
-        fleet.terminate()
-        fleet.wait(60)
+        _stop(view, fleet)
     # the frame the page drew is the world's truth for that tick
     truth = {json.loads(line)["tick"]: json.loads(line) for line in
              (run / "truth.jsonl").read_text().splitlines()}
@@ -106,8 +109,10 @@ def test_recorded_run_plays_pauses_and_seeks(tmp_path, browser):
                                timeout=30000)
         page.evaluate("window.view.pause()")
         n = page.evaluate("window.view.frames")
-        time.sleep(1.0)
-        assert page.evaluate("window.view.frames") == n  # paused: nothing drawn
+        # sixty animation frames of the page's own player loop (about 1 s) go by: nothing drawn
+        page.evaluate("new Promise(done => { let k = 0; const f = () => ++k > 60 ? done() : "
+                      "requestAnimationFrame(f); requestAnimationFrame(f); })")
+        assert page.evaluate("window.view.frames") == n  # paused
         truth = [json.loads(line) for line in (run / "truth.jsonl").read_text().splitlines()]
         page.evaluate(f"window.view.seek({len(truth) - 1})")
         frame = _robots_drawn_where_the_frame_says(page)
@@ -119,8 +124,7 @@ def test_recorded_run_plays_pauses_and_seeks(tmp_path, browser):
         assert page.evaluate("window.view.drawn.tick") == truth[0]["tick"]
         assert not any(" delivered " in line for line in page.evaluate("window.view.ticker"))
     finally:
-        view.terminate()
-        view.wait(30)
+        _stop(view)
 
 
 def test_view_refuses_a_directory_that_is_not_a_run(tmp_path):
@@ -149,11 +153,7 @@ def test_live_view_of_a_secure_fleet_with_the_monitors_credentials(tmp_path, end
                                "window.view.ticker.some(l => l.includes(' delivered '))",
                                timeout=240000)
     finally:
-        if view is not None:
-            view.terminate()
-            view.wait(30)
-        fleet.terminate()
-        fleet.wait(60)
+        _stop(view, fleet)
 
 
 def test_view_of_an_unreachable_router_is_one_line(tmp_path):
