@@ -471,6 +471,8 @@ def debug(
     out: Annotated[Path | None, typer.Option(
         help="Write every decision as a JSON line here.")] = None,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the summary here.")] = None,
+    run_dir: Annotated[Path | None, typer.Option(
+        help="Also write the run's files here (truth, events, status: `swarm view` shows them).")] = None,
 ) -> None:
     """Replay a lockstep run in this process (the fleet's run with the same seed) and record
     every decision of the learning robots: the interaction, its region, the Q values, counts and
@@ -503,7 +505,7 @@ def debug(
     if unknown:
         raise SwarmError(f"--robot: no robot {unknown[0]!r} in the scenario; robots: "
                          f"{', '.join(sc.robot_ids)}")
-    summary = trace(sc, seed, sim_seconds, out, robot)
+    summary = trace(sc, seed, sim_seconds, out, robot, run_dir=run_dir)
     console = Console(soft_wrap=True)
     table = Table(title=f"{sc.scenario.name}, seed {seed}, {summary['sim_seconds']:.0f} s "
                         f"(best base {summary['best_base']})")
@@ -518,7 +520,8 @@ def debug(
             f"{hit}/{later}" if later else "-", f"{r['reward']:.0f}",
             ", ".join(f"{a.removeprefix('approach_')} {n}"
                       for a, n in r.get("actions_holding", {}).items()) or "-",
-            f"{carries['n']} ({carries['failed']})" if carries else "-",
+            (f"{carries['n']} ({carries['failed']}"
+             + "".join(f", {w} {k}" for w, k in carries["why"].items()) + ")") if carries else "-",
             f"{r['regions']:.0f} / {r['splits']:.0f} / {r['merges']:.0f}" if "regions" in r else "-")
     console.print(table)
     if json_file is not None:

@@ -201,6 +201,11 @@ class RobotConfig:
     skill layer learns by motor babbling ("learned", §6, §7.3: the fully autonomous robot)."""
     target_base: str = _p("nearest")
     """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
+    avoid_robots: bool = _p(True)
+    """Hand-made skills (scripted controller and the learning controller's "scripted" skills):
+    pass robots standing in the way (keep right, `swarm.robot.scripted.detour`); false: drive
+    straight at the target (the earlier skills). The thesis is silent on how its predefined
+    skills steer (§8.6.1)."""
     lift_object: bool = _p(False)
     """Scripted controller: lift a seized object before carrying it (the demonstrator of §8.4.3);
     learning controller with hand-made skills: one more skill, lifting the held object."""

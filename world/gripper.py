@@ -6,6 +6,13 @@ deep, so pushing, and the room an object has between the jaws, are plain contact
 Closing the gripper seizes the object whose centre lies between the jaws (and whose width fits
 the span) with a fixed PyBullet constraint between chassis and object whose force is limited:
 
+- the object stays on the floor under its own weight while the lift is down: the constraint
+  holds it in the chassis' horizontal plane and its orientation but leaves it free along the
+  chassis' vertical (a prismatic constraint), and is fixed only while the lift carries it. A
+  grasp fixed in all six directions made the object a fourth leg: seized while the chassis
+  rocked, it took the robot's weight (49 N under a 1 kg object), unloaded a wheel, and the
+  robot could not turn (ctf3, six learners, seed 1: 900 s; tests/world/test_gripper.py).
+  `sliding = False` keeps that earlier grasp.
 - holding: the jaws press with `closing_force` kg-force each, so friction holds the object with
   at most F_hold = 2 · object friction · closing_force · g. When dragging or pulling it needs
   more than that (a heavy object on a grippy floor), the constraint gives, the object lags
@@ -85,6 +92,11 @@ class Gripper:
         self.height = 0.0
         """Current height of the lift above its lowered position, metres."""
         self._cid: int | None = None
+        self.sliding = True
+        """The grasp leaves a held object free along the chassis' vertical while the lift is
+        down (False: one fixed constraint throughout, the earlier grasp)."""
+        self._sliding = False
+        self._child_orn = (0.0, 0.0, 0.0, 1.0)
         self._pivot = np.zeros(3)  # object position in the chassis frame at grasp time
         self._down_axis = np.zeros(3)  # -z of the chassis frame, in the object's frame
 
@@ -116,7 +128,9 @@ class Gripper:
         events: list[tuple[str, int]] = []
         if lift != self.lift_target:
             self.lift_target = lift
-            if self._cid is not None:
+            if self._cid is not None and lift and self._sliding:
+                self._constrain(sliding=False)  # the lift carries the object: fixed
+            elif self._cid is not None:
                 p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=self.client)
         if not grip:
             if self.held is not None:
@@ -142,22 +156,33 @@ class Gripper:
         rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, opos, oorn)
         rel_pos = (rel_pos[0], rel_pos[1], rel_pos[2] - lifted_by)
         child_orn = p.invertTransform([0, 0, 0], rel_orn)[1]  # chassis orientation in object frame
-        self._cid = p.createConstraint(
-            self.robot_body, -1, obj.body, -1, p.JOINT_FIXED, [0, 0, 0],
-            parentFramePosition=rel_pos, childFramePosition=[0, 0, 0],
-            parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=child_orn,
-            physicsClientId=c)
         self.held = obj
         self.state = "holding"
         self._pivot = np.array(rel_pos)
+        self._child_orn = child_orn
         rot = np.array(p.getMatrixFromQuaternion(child_orn)).reshape(3, 3)
         self._down_axis = rot @ np.array([0.0, 0.0, -1.0])
-        if lifted_by:
-            p.changeConstraint(self._cid, jointChildPivot=(self._down_axis * lifted_by).tolist(),
+        self._constrain(sliding=self.sliding and not lifted_by and not self.lift_target)
+        log.debug("robot body %d seized object %d", self.robot_body, obj.id)
+
+    def _constrain(self, sliding: bool) -> None:
+        """(Re)make the grasp's constraint: fixed, or, with `sliding`, free along the chassis'
+        vertical (the object stands on the floor under its own weight)."""
+        c = self.client
+        if self._cid is not None:
+            p.removeConstraint(self._cid, physicsClientId=c)
+        kind = p.JOINT_PRISMATIC if sliding else p.JOINT_FIXED
+        self._cid = p.createConstraint(
+            self.robot_body, -1, self.held.body, -1, kind, [0, 0, 1],
+            parentFramePosition=self._pivot.tolist(), childFramePosition=[0, 0, 0],
+            parentFrameOrientation=[0, 0, 0, 1], childFrameOrientation=self._child_orn,
+            physicsClientId=c)
+        self._sliding = sliding
+        if self.height:
+            p.changeConstraint(self._cid, jointChildPivot=(self._down_axis * self.height).tolist(),
                                maxForce=self._max_force(), physicsClientId=c)
         else:
             p.changeConstraint(self._cid, maxForce=self._max_force(), physicsClientId=c)
-        log.debug("robot body %d seized object %d", self.robot_body, obj.id)
 
     def seize(self, obj: ObjectBody) -> None:
         """Hold `obj` from where it is now, whatever the command (restoring a world snapshot:
@@ -170,6 +195,7 @@ class Gripper:
         if self._cid is not None:
             p.removeConstraint(self._cid, physicsClientId=self.client)
         self._cid = None
+        self._sliding = False
         self.held = None
         if obj is not None:
             self.state = "closed"
@@ -190,6 +216,8 @@ class Gripper:
             # down axis puts the object h higher relative to the chassis
             p.changeConstraint(self._cid, jointChildPivot=(self._down_axis * self.height).tolist(),
                                maxForce=self._max_force(), physicsClientId=self.client)
+            if self.height == 0.0 and self.sliding and not self._sliding:
+                self._constrain(sliding=True)  # lowered again: back on the floor
 
     def slipped(self, robot_pos: np.ndarray, robot_rot: np.ndarray, obj_pos: np.ndarray) -> bool:
         """Whether the held object is further than SLIP_TOLERANCE from where the jaws hold it."""

@@ -4,12 +4,14 @@ The run is `swarm.fleet.inproc` (the fleet's lockstep run with the same seed, th
 codec); each learning robot's controller reports every interaction it records
 (`LearningController.on_interaction`), and this module writes them one JSON line each:
 
-    {"robot", "t", "o", "s", "a", "action", "d", "r", "rho", "failed", "o2", "s2", "next",
-     "holding", "q", "n", "f", "regions", "change"}
+    {"robot", "t", "o", "s", "a", "action", "d", "r", "rho", "failed", "why", "robot_near",
+     "o2", "s2", "next", "holding", "q", "n", "f", "regions", "change"}
 
 `o` -> `o2` is the interaction (Eq. 5.1) in the region `s` it started in, `q`/`n`/`f` the Q values,
 counts and failure rates of every action in the region of `o2` after the strategy learned from
-it, `next` the action then chosen and `change` the split or merge it caused. The summary says,
+it, `next` the action then chosen, `change` the split or merge it caused, `why` the reason a
+failed skill gave (SkillStep.why) and `robot_near` the distance of the nearest robot in view
+when it ended. The summary says,
 per robot, what the issue of converging in company asks: deliveries per base, the share of the
 best base after the first visit, what the robot did while holding an object and how its carries
 ended, and the abstraction (regions, splits, merges).
@@ -18,6 +20,7 @@ ended, and the abstraction (regions, splits, merges).
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter
 from pathlib import Path
 from typing import Any
@@ -39,9 +42,9 @@ def best_base_share(bases: list[str], best: str) -> tuple[int, int]:
 
 
 def trace(scenario: Scenario, seed: int, sim_seconds: float, out: Path | None = None,
-          robots: list[str] | None = None) -> dict[str, Any]:
+          robots: list[str] | None = None, run_dir: Path | None = None) -> dict[str, Any]:
     """Run in process, write the decisions of `robots` (all learners if None) to `out` (JSON
-    lines) and return the summary."""
+    lines) and, with `run_dir`, the run's files there; return the summary."""
     records: dict[str, list[dict]] = {}
     fh = open(out, "w") if out is not None else None  # noqa: SIM115 (closed below)
 
@@ -69,7 +72,7 @@ def trace(scenario: Scenario, seed: int, sim_seconds: float, out: Path | None = 
         ctl.on_interaction = hook
 
     try:
-        run = inproc.run(scenario, seed, sim_seconds=sim_seconds, on_start=attach)
+        run = inproc.run(scenario, seed, sim_seconds=sim_seconds, on_start=attach, run_dir=run_dir)
     finally:
         if fh is not None:
             fh.close()
@@ -92,8 +95,12 @@ def summarize(scenario: Scenario, run: inproc.InprocRun, records: dict[str, list
                        and r["action"] != "approach_object"]
             row["actions_holding"] = dict(Counter(r["action"] for r in holding))
             row["actions_empty"] = dict(Counter(r["action"] for r in recs if r["o"][0] != 0.0))
-            row["carries"] = {"n": len(carries), "failed": sum(r["failed"] for r in carries),
-                              "mean_s": float(np.mean([r["d"] for r in carries])) if carries else 0.0}
+            failed = [r for r in carries if r["failed"]]
+            row["carries"] = {"n": len(carries), "failed": len(failed),
+                              "mean_s": float(np.mean([r["d"] for r in carries])) if carries else 0.0,
+                              "why": dict(Counter(r.get("why") or "?" for r in failed)),
+                              "robot_within_1m": sum((r.get("robot_near") or math.inf) < 1.0
+                                                     for r in failed)}
             st = robot.controller.strategies[0].status()
             row.update({k: st[k] for k in ("regions", "splits", "merges", "rejected_splits",
                                            "explored_fraction", "experience")})

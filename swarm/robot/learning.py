@@ -35,6 +35,7 @@ component is built in the constructor.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -225,6 +226,8 @@ class LearningController:
                     "t": p.t, "o": o0.tolist(), "s": s0, "a": done, "d": d, "r": r, "rho": rho,
                     "failed": result.status == "failure", "o2": o.tolist(), "s2": s1,
                     "next": self._action, "holding": p.self_state.holding >= 0,
+                    "why": getattr(result, "why", ""),
+                    "robot_near": min((math.hypot(q.x, q.y) for q in p.robots), default=None),
                     "change": strategy.last_change, "strategy": strategy})
             result = self.skills[self._action].step(p)
             if result.status != RUNNING:

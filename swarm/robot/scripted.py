@@ -2,7 +2,9 @@
 
 Skills: turn towards and approach the nearest free object, seize it between the jaws (and, with
 `lift_object`, lift it), push it (held in the closed gripper) to the chosen base, and back off
-and turn when blocked or after a delivery. Each skill is a small pure function of the
+and turn when blocked or after a delivery. On the way they pass robots standing in their path
+(`detour`, keep right; `avoid_robots = false` drives straight at the target, the earlier
+skills). Each skill is a small pure function of the
 perception returning a motor vector, so the learning controller can later use them as its
 action set. The controller is a state machine over them; randomness (which way to turn when
 stuck) comes from the robot's own generator.
@@ -37,6 +39,43 @@ def steer_to(x: float, y: float, *, gain: float = 2.0, slow_within: float = 0.0)
     # slow down near the target, but keep creeping so that contact is actually made
     forward = align * (max(0.3, min(1.0, dist / slow_within)) if slow_within > 0 else 1.0)
     return (_clip(forward), turn)
+
+
+PASS_CLEARANCE = 0.6
+"""Metres between the centres of two robots passing each other side by side (chassis 0.38 m
+wide and 0.56 m long with the gripper; `detour`)."""
+LOOKAHEAD = 1.2
+"""Metres ahead within which a robot in the way makes the steering detour."""
+
+
+def detour(robots, x: float, y: float, *, clearance: float = PASS_CLEARANCE,
+           lookahead: float = LOOKAHEAD) -> tuple[float, float]:
+    """The robot-centric point to steer at on the way to (x, y) with other robots about.
+
+    The nearest robot standing within `lookahead` on the straight line to the target (less
+    than `clearance` to either side of it, and nearer than the target) is passed on the side
+    away from it, by a point `clearance` beside it; dead ahead it is passed on the right, so
+    two robots meeting head-on both keep right and pass. Without it two robots driving at each
+    other push until one gives up: ctf3 with six learners, seeds 1 and 8, 3,000 s: 43 of 228
+    carries to the black base failed, every one stalled or stuck with another robot within
+    1.2 m (41 within 0.7 m)."""
+    d = math.hypot(x, y)
+    if d < 1e-9:
+        return x, y
+    ux, uy = x / d, y / d
+    best: tuple[float, float] | None = None
+    for r in robots:
+        along = r.x * ux + r.y * uy
+        across = r.y * ux - r.x * uy  # positive: left of the line to the target
+        if 0.0 < along < min(lookahead, d - 0.2) and abs(across) < clearance:
+            if best is None or along < best[0]:
+                best = (along, across)
+    if best is None:
+        return x, y
+    along, across = best
+    side = 1.0 if across < -0.1 * clearance else -1.0  # away from it; dead ahead: right
+    w_across = across + side * clearance
+    return along * ux - w_across * uy, along * uy + w_across * ux
 
 
 def nearest_free_object(p: Perception, exclude: set[int] = frozenset()) -> SeenObject | None:
@@ -75,6 +114,7 @@ class ScriptedController:
         self._search_ticks = 0
         self.lift_object = robot.lift_object
         self._lift = False
+        self.avoid = robot.avoid_robots
 
     def state(self) -> str:
         return self._state
@@ -152,7 +192,8 @@ class ScriptedController:
             base = self._choose_base(p)
             if base is None:
                 return (0.3, 0.5)
-            return steer_to(base.x, base.y, gain=1.5)
+            x, y = detour(p.robots, base.x, base.y) if self.avoid else (base.x, base.y)
+            return steer_to(x, y, gain=1.5)
 
         if self._state == "grasp":
             self._timer -= 1
@@ -178,5 +219,7 @@ class ScriptedController:
             return (0.0, 0.0)
         self._to("approach")
         # aim at the point where the object sits in the middle of the jaws
-        return steer_to(obj.x - self.front - 0.4 * self.jaw_depth, obj.y, gain=2.5,
-                        slow_within=0.4)
+        x, y = obj.x - self.front - 0.4 * self.jaw_depth, obj.y
+        if self.avoid:
+            x, y = detour(p.robots, x, y)
+        return steer_to(x, y, gain=2.5, slow_within=0.4)

@@ -23,7 +23,9 @@ successful ones took 50-59 s; those failures raised the carry's failure rate f a
 exploration of P_f (Fig. 5.4) in the very regions where it was greedy.
 
 The steering reuses the scripted controller's functions, so the "manual skills" condition and
-the scripted robots behave alike. Pure: no I/O, no clock (time is `Perception.t`).
+the scripted robots behave alike; both pass robots in their path (`scripted.detour`). §8.6.1
+names the skills and says nothing of how they steer: passing others is our choice, measured
+above, and `avoid_robots = false` keeps skills that drive straight at their target. Pure: no I/O, no clock (time is `Perception.t`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from dataclasses import dataclass
 
 from swarm.config import RobotConfig
 from swarm.protocol import Perception
-from swarm.robot.scripted import BACKOFF_TICKS, nearest_free_object, steer_to
+from swarm.robot.scripted import BACKOFF_TICKS, detour, nearest_free_object, steer_to
 
 RUNNING, SUCCESS, FAILURE = "running", "success", "failure"
 
@@ -46,6 +48,9 @@ class SkillStep:
     grip: bool
     status: str = RUNNING
     lift: bool = False
+    why: str = ""
+    """Why a skill failed (for traces): "time", "blind", "stuck", "stalled", "lost",
+    "not applicable" or "grasp"; empty otherwise."""
 
 
 @dataclass
@@ -85,7 +90,8 @@ class _Common:
             self._best, self._since = distance, p.t
         return self.stall_seconds is not None and p.t - self._since > self.stall_seconds
 
-    def _common_failure(self, p: Perception, seen: bool, distance: float | None = None) -> bool:
+    def _common_failure(self, p: Perception, seen: bool, distance: float | None = None) -> str:
+        """The reason the skill gives up now ("time", "blind", "stuck", "stalled"), or ""."""
         me = p.self_state
         self._blind = 0 if seen else self._blind + 1
         moving = abs(me.v) > 0.02 or abs(me.w) > 0.1
@@ -96,8 +102,13 @@ class _Common:
             self._backed += 1
             self._backing = 2 * BACKOFF_TICKS
             self._turn = -self._turn if self._backed > 1 else (1.0 if p.tick % 2 else -1.0)
-        return (p.t - self._t0 > self.time_limit or self._blind > self.blind_limit
-                or self._stuck > self.stuck_limit or self._stalled(p, distance))
+        stalled = self._stalled(p, distance)
+        for why, now in (("time", p.t - self._t0 > self.time_limit),
+                         ("blind", self._blind > self.blind_limit),
+                         ("stuck", self._stuck > self.stuck_limit), ("stalled", stalled)):
+            if now:
+                return why
+        return ""
 
     def _backoff(self, grip: bool) -> SkillStep | None:
         """While backing off: reverse, then turn on the spot (holding what is held)."""
@@ -113,6 +124,7 @@ class ApproachObject(_Common):
 
     def __init__(self, robot: RobotConfig, **limits: float):
         super().__init__(**limits)
+        self.avoid = robot.avoid_robots
         m = robot.morphology
         self.name = "approach_object"
         self.front = m.chassis[0] / 2
@@ -135,16 +147,18 @@ class ApproachObject(_Common):
             # as the region itself; as a failure its failure rate there tells the failure
             # heuristic (Eq. 5.27) where it applies (tests/strategy/test_carry.py).
             started_holding = p.t == self._t0 and not self.holding_succeeds
-            return SkillStep((0.0, 0.0), True, FAILURE if started_holding else SUCCESS)
+            return (SkillStep((0.0, 0.0), True, FAILURE, why="not applicable") if started_holding
+                    else SkillStep((0.0, 0.0), True, SUCCESS))
         if self._grasping:
             self._grasping -= 1
             if me.gripper == "closed" or self._grasping == 0:  # closed on nothing
-                return SkillStep((0.0, 0.0), False, FAILURE)
+                return SkillStep((0.0, 0.0), False, FAILURE, why="grasp")
             return SkillStep((0.0, 0.0), True)
         obj = nearest_free_object(p)
-        if self._common_failure(p, obj is not None,
-                                None if obj is None else math.hypot(obj.x, obj.y)):
-            return SkillStep((0.0, 0.0), False, FAILURE)
+        why = self._common_failure(p, obj is not None,
+                                   None if obj is None else math.hypot(obj.x, obj.y))
+        if why:
+            return SkillStep((0.0, 0.0), False, FAILURE, why=why)
         backing = self._backoff(False)
         if backing is not None:
             return backing
@@ -154,15 +168,18 @@ class ApproachObject(_Common):
                 and abs(obj.y) < self.half_span - obj.width / 2):
             self._grasping = 5
             return SkillStep((0.0, 0.0), True)
-        return SkillStep(steer_to(obj.x - self.front - 0.4 * self.depth, obj.y, gain=2.5,
-                                  slow_within=0.4), False)
+        x, y = obj.x - self.front - 0.4 * self.depth, obj.y
+        if self.avoid:
+            x, y = detour(p.robots, x, y)
+        return SkillStep(steer_to(x, y, gain=2.5, slow_within=0.4), False)
 
 
 class ApproachBase(_Common):
     """Approach base `base_id`, delivering what the gripper holds (§8.6.1)."""
 
-    def __init__(self, robot_id: str, base_id: str, **limits: float):
+    def __init__(self, robot_id: str, base_id: str, avoid: bool = True, **limits: float):
         super().__init__(**limits)
+        self.avoid = avoid
         self.name = f"approach_{base_id}"
         self.robot_id = robot_id
         self.base_id = base_id
@@ -180,11 +197,13 @@ class ApproachBase(_Common):
                for e in p.events):
             return SkillStep((0.0, 0.0), False, SUCCESS)
         if self._carrying and me.gripper != "holding":
-            return SkillStep((0.0, 0.0), False, FAILURE)  # lost it (or delivered elsewhere)
+            # lost it (or delivered elsewhere)
+            return SkillStep((0.0, 0.0), False, FAILURE, why="lost")
         base = next((b for b in p.bases if b.id == self.base_id), None)
-        if self._common_failure(p, base is not None,
-                                None if base is None else math.hypot(base.x, base.y)):
-            return SkillStep((0.0, 0.0), False, FAILURE)
+        why = self._common_failure(p, base is not None,
+                                   None if base is None else math.hypot(base.x, base.y))
+        if why:
+            return SkillStep((0.0, 0.0), False, FAILURE, why=why)
         backing = self._backoff(self._carrying)
         if backing is not None:
             return backing
@@ -195,8 +214,10 @@ class ApproachBase(_Common):
             # (as ApproachObject while holding): a 0.1-s success that changes nothing is a
             # self-loop the greedy policy repeats (measured: 30 in a row on yellow, ctf3)
             started_on = p.t == self._t0 and not self.on_base_succeeds
-            return SkillStep((0.0, 0.0), False, FAILURE if started_on else SUCCESS)
-        return SkillStep(steer_to(base.x, base.y, gain=1.5), self._carrying)
+            return (SkillStep((0.0, 0.0), False, FAILURE, why="not applicable") if started_on
+                    else SkillStep((0.0, 0.0), False, SUCCESS))
+        x, y = detour(p.robots, base.x, base.y) if self.avoid else (base.x, base.y)
+        return SkillStep(steer_to(x, y, gain=1.5), self._carrying)
 
 
 class LiftObject(_Common):
@@ -213,11 +234,11 @@ class LiftObject(_Common):
     def step(self, p: Perception) -> SkillStep:
         me = p.self_state
         if me.gripper != "holding":
-            return SkillStep((0.0, 0.0), False, FAILURE)
+            return SkillStep((0.0, 0.0), False, FAILURE, why="not applicable")
         if me.lifted:
             return SkillStep((0.0, 0.0), True, SUCCESS, lift=True)
         if p.t - self._t0 > self.time_limit:
-            return SkillStep((0.0, 0.0), True, FAILURE)
+            return SkillStep((0.0, 0.0), True, FAILURE, why="time")
         return SkillStep((0.0, 0.0), True, lift=True)
 
 
@@ -225,4 +246,5 @@ def manual_skills(robot: RobotConfig, base_ids: list[str]) -> list:
     """The action set of §8.6.1: approach the nearest object, then one skill per base (and, with
     `lift_object`, lifting the held object)."""
     lift = [LiftObject()] if robot.lift_object else []
-    return [ApproachObject(robot), *(ApproachBase(robot.id, b) for b in base_ids), *lift]
+    return [ApproachObject(robot), *(ApproachBase(robot.id, b, robot.avoid_robots) for b in base_ids),
+            *lift]

@@ -73,3 +73,55 @@ def test_nothing_in_sight_searches():
     c = controller()
     cmd = c.step(perc(0))
     assert c.state() == "search" and cmd.motor[1] != 0.0
+
+
+# -- passing robots in the way (detour) ---------------------------------------------------------
+
+def _robot(x, y):
+    return SeenRobot("o", x, y, 0.1, 0.0, 0.0)
+
+
+def test_detour_passes_a_robot_dead_ahead_on_the_right_and_one_aside_away_from_it():
+    from swarm.robot.scripted import detour
+    assert detour([], 3.0, 0.0) == (3.0, 0.0)
+    x, y = detour([_robot(0.8, 0.0)], 3.0, 0.0)
+    assert y < -0.5 and abs(x - 0.8) < 1e-9          # dead ahead: keep right
+    assert detour([_robot(0.8, 0.2)], 3.0, 0.0)[1] < 0  # left of the line: pass on its right
+    assert detour([_robot(0.8, -0.2)], 3.0, 0.0)[1] > 0  # right of it: pass on its left
+    for other in (_robot(-0.8, 0.0), _robot(0.8, 0.9), _robot(2.0, 0.0), _robot(2.9, 0.0)):
+        assert detour([other], 3.0, 0.0) == (3.0, 0.0)  # behind, aside, far, at the target
+
+
+def _meet(avoid: bool) -> tuple[float, list[float]]:
+    """Two unicycles driving at each other's start along one line, each steering at its goal
+    behind the other (turn rate 2 rad/s, 0.5 m/s): the closest their centres came, and how far
+    each ended from its goal."""
+    from swarm.robot.scripted import detour
+    pose = [np.array([0.0, 0.0, 0.0]), np.array([4.0, 0.0, np.pi])]
+    goal = [np.array([5.0, 0.0]), np.array([-1.0, 0.0])]
+    closest = np.inf
+    for _ in range(300):
+        motors = []
+        for i in (0, 1):
+            x, y, th = pose[i]
+            c, s = np.cos(th), np.sin(th)
+
+            def local(px, py):
+                return (c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y))
+            gx, gy = local(*goal[i])
+            ox, oy = local(*pose[1 - i][:2])
+            if avoid:
+                gx, gy = detour([_robot(ox, oy)], gx, gy)
+            motors.append(steer_to(gx, gy, gain=1.5))
+        for i, (fwd, turn) in enumerate(motors):
+            pose[i] = pose[i] + 0.1 * np.array([0.5 * fwd * np.cos(pose[i][2]),
+                                                0.5 * fwd * np.sin(pose[i][2]), 2.0 * turn])
+        closest = min(closest, float(np.hypot(*(pose[0][:2] - pose[1][:2]))))
+    return closest, [float(np.hypot(*(pose[i][:2] - goal[i]))) for i in (0, 1)]
+
+
+def test_two_robots_meeting_head_on_both_keep_right_and_pass():
+    closest, left = _meet(avoid=True)
+    assert closest > 0.45 and max(left) < 0.3  # chassis 0.38 m wide: they never touch
+    closest, _ = _meet(avoid=False)
+    assert closest < 0.1  # straight at the target they drive through each other's place

@@ -137,3 +137,35 @@ def test_raised_gripper_cannot_seize(make_sim, drive):
     assert sim.perceptions()["a"].self_state.lifted
     assert drive(sim, 1, {"a": Command(0, grip=True, lift=True)}) == []
     assert sim.perceptions()["a"].self_state.gripper == "closed"
+
+
+def _floor_load(sim, obj_body, robot_body):
+    import pybullet as p
+    return sum(c[9] for c in p.getContactPoints(bodyA=obj_body, physicsClientId=sim._client)
+               if c[2] != robot_body)
+
+
+@pytest.mark.parametrize("pitch", [0.0, -0.03, 0.03])
+def test_a_held_object_stands_on_the_floor_under_its_own_weight(make_sim, drive, pitch):
+    """Seized while the chassis rocked (nose up by 0.03 rad, as when it bumped another robot),
+    a grasp fixed in all six directions hung the robot on its object: 49 N on the floor
+    under a 1 kg object, the left wheel unloaded, and the robot could not turn for 900 s
+    (ctf3, six learners, seed 1). Free along the vertical, the object carries only itself."""
+    import pybullet as p
+    for sliding in (True, False):
+        sim = make_sim([_robot()], objects=[_object(mass=1.0)])
+        sim._grippers[0].sliding = sliding
+        body, c = sim._robots[0].body, sim._client
+        pos, _ = p.getBasePositionAndOrientation(body, physicsClientId=c)
+        p.resetBasePositionAndOrientation(body, pos, p.getQuaternionFromEuler([0, pitch, 0]),
+                                          physicsClientId=c)
+        drive(sim, 11, {"a": Command(0, grip=True)})
+        load = _floor_load(sim, sim._objects[0].body, body)
+        yaw0 = sim.truth().robots[0].yaw
+        drive(sim, 30, {"a": Command(0, motor=(0.0, 1.0), grip=True)})
+        turned = (sim.truth().robots[0].yaw - yaw0) % (2 * np.pi)
+        assert sim.perceptions()["a"].self_state.holding == 0
+        if sliding:
+            assert load == pytest.approx(9.81, rel=0.1) and turned > 3.0
+        elif pitch < 0:
+            assert load > 30.0 and turned < 0.5  # the earlier grasp: the jam
