@@ -154,6 +154,22 @@ class RobotStatus:
 
 
 @dataclass(frozen=True, slots=True)
+class Recognition:
+    """An imitating robot's newest recognition of a demonstrator (robot → monitors; §8.4, the
+    timeline `swarm imitation` draws): over [t_start, t_end] of the observed behaviour, each
+    stretch (from, to, skill) the imitator explained by one of its own skills ("" = not
+    understood), and how many interactions it imported from it (Fig. 8.9)."""
+
+    robot: str
+    t: float
+    demonstrator: str
+    t_start: float
+    t_end: float
+    timeline: tuple[tuple[float, float, str], ...] = ()
+    imported: int = 0
+
+
+@dataclass(frozen=True, slots=True)
 class TruthRobot:
     id: str
     x: float

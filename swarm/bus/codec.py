@@ -22,6 +22,7 @@ from swarm.protocol import (
     GRIPPER_STATES,
     Command,
     Perception,
+    Recognition,
     RobotStatus,
     SeenBase,
     SeenObject,
@@ -250,6 +251,10 @@ _SCHEMAS: dict[type, tuple[str, int, dict[str, _Kind]]] = {
         "extra": _Map(),
     }),
     WorldEvent: ("event", 1, _EVENT_SPEC),
+    Recognition: ("recognition", 1, {
+        "robot": _S, "t": _Float(0.0), "demonstrator": _S, "t_start": _F, "t_end": _F,
+        "timeline": _List(_Tuple(_F, _F, _S)), "imported": _Int(0),
+    }),
     Truth: ("truth", 1, {
         "tick": _TICK, "t": _Float(0.0),
         "robots": _List(_Record(TruthRobot, {"id": _S, "x": _F, "y": _F, "yaw": _F, "led": _F})),

@@ -33,8 +33,16 @@ class Keys:
     def knowledge(self, robot_id: str) -> str:
         return f"{self.root}/robot/{robot_id}/knowledge"
 
+    def recognition(self, robot_id: str) -> str:
+        """An imitating robot's newest recognition of a demonstrator (robot → monitors)."""
+        return f"{self.root}/robot/{robot_id}/recognition"
+
     def events(self) -> str:
         return f"{self.root}/world/events"
+
+    def supervisor_events(self) -> str:
+        """What the supervisor did (restarts, hung robots), as events (supervisor → monitors)."""
+        return f"{self.root}/supervisor/events"
 
     def truth(self) -> str:
         return f"{self.root}/world/truth"
@@ -54,6 +62,9 @@ class Keys:
 
     def all_status(self) -> str:
         return f"{self.root}/robot/*/status"
+
+    def all_recognitions(self) -> str:
+        return f"{self.root}/robot/*/recognition"
 
     def all_alive(self, role: str | None = None) -> str:
         return f"{self.root}/alive/{role}/*" if role else f"{self.root}/alive/**"

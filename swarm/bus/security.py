@@ -11,8 +11,10 @@ applies an access-control list (`access_control`) whose default is deny:
   liveliness token alive/robot/R, and subscribe only to robot/R/perception;
 - the world publishes every perception, world/events and world/truth and its token, reads every
   command and watches liveliness;
-- the supervisor and monitors read status, events and truth and watch liveliness, and publish
-  nothing (a monitor's credentials cannot forge an `end` event or a robot's token);
+- robot R may also publish robot/R/recognition (its newest recognition, for the view);
+- the supervisor and monitors read status, events, truth and recognitions and watch liveliness;
+  the supervisor publishes only supervisor/events (its restarts), a monitor nothing (a
+  monitor's credentials cannot forge an `end` event, a restart or a robot's token);
 - nobody else gets anything: no robot reads world/truth or another robot's perception, and a
   robot's put on another robot's command key is dropped at the router.
 
@@ -63,7 +65,7 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
     pub, sub = ["put", "delete"], ["declare_subscriber"]
     watch_in, watch_out = ["declare_liveliness_subscriber", "liveliness_query"], ["liveliness_token", "reply"]
     world_out = [k.all_perceptions(), k.events(), k.truth()]
-    control_in = [k.events(), k.truth(), k.all_status()]
+    control_in = [k.events(), k.truth(), k.all_status(), k.all_recognitions(), k.supervisor_events()]
     rules = [
         # what an identity publishes (ingress), and learning of its subscribers (egress: zenoh's
         # write-side filtering sends nothing to a key nobody seems to listen on)
@@ -77,22 +79,27 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
         _rule("control-sub-data", pub, control_in, ("egress",)),
         _rule("control-token", ["liveliness_token"], [k.alive("supervisor", "*"), k.alive("monitor", "*")],
               ("ingress",)),
+        _rule("supervisor-pub", pub, [k.supervisor_events()], ("ingress",)),
+        _rule("supervisor-pub-matching", sub, [k.supervisor_events()], ("egress",)),
         # watching liveliness: subscribe and query (ingress), tokens and replies (egress)
         _rule("watch-in", watch_in, [k.all_alive()], ("ingress",)),
         _rule("watch-out", watch_out, [k.all_alive()], ("egress",)),
     ]
-    subjects = [{"id": "world", "usernames": ["world"]}, {"id": "control", "usernames": list(CONTROL)}]
+    subjects = [{"id": "world", "usernames": ["world"]}, {"id": "supervisor", "usernames": ["supervisor"]},
+                {"id": "monitor", "usernames": [u for u in CONTROL if u != "supervisor"]}]
     world_rules = ["world-pub", "world-pub-matching", "world-token", "world-sub", "world-sub-data",
                    "watch-in", "watch-out"]
     policies = [{"rules": world_rules, "subjects": ["world"]},
                 {"rules": ["control-sub", "control-sub-data", "control-token", "watch-in", "watch-out"],
-                 "subjects": ["control"]}]
+                 "subjects": ["supervisor", "monitor"]},
+                {"rules": ["supervisor-pub", "supervisor-pub-matching"], "subjects": ["supervisor"]}]
     for r in robot_ids:
-        out = [k.cmd(r), k.status(r), k.knowledge(r)]
+        out = [k.cmd(r), k.status(r), k.knowledge(r), k.recognition(r)]
         rules.append(_rule(f"robot-{r}-pub", pub, out, ("ingress",)))
         # the world's and the supervisor's subscriptions are wildcards (robot/*/cmd): ACL matching
         # is by inclusion, so the robot may learn of those declarations (not of their data)
-        rules.append(_rule(f"robot-{r}-pub-matching", sub, [*out, k.all_cmds(), k.all_status()], ("egress",)))
+        rules.append(_rule(f"robot-{r}-pub-matching", sub,
+                           [*out, k.all_cmds(), k.all_status(), k.all_recognitions()], ("egress",)))
         rules.append(_rule(f"robot-{r}-live", ["liveliness_token"], [k.alive("robot", r)], ("ingress",)))
         rules.append(_rule(f"robot-{r}-sub", sub, [k.perception(r)], ("ingress",)))
         rules.append(_rule(f"robot-{r}-sub-data", pub, [k.perception(r)], ("egress",)))

@@ -222,6 +222,7 @@ class Supervisor:
         self._lock = threading.Lock()
         self._ended = threading.Event()
         self._events_file = None
+        self._publish_event = None  # the supervisor/events publisher, once the bus is open
         self.failures: list[str] = []
         self.restart_events: list[dict] = []
         self.wall_start = time.monotonic()
@@ -295,12 +296,22 @@ class Supervisor:
         tmp.write_text(json.dumps(data, indent=1))
         tmp.replace(self.run_dir / "processes.json")
 
+    def _own_event(self, ev: WorldEvent) -> None:
+        """An event the supervisor made (under the lock): into events.jsonl, and onto
+        supervisor/events for the monitors (a lost one is only lost to them)."""
+        self._events_file.write(json.dumps(event_record(ev)) + "\n")
+        self._events_file.flush()
+        if self._publish_event is not None:
+            try:
+                self._publish_event(ev)
+            except Exception as e:  # the bus may be down (a router restart): the file has it
+                log.debug("supervisor event not published: %s", e)
+
     def _record_restart(self, child: Child, rid: str, code: int) -> None:
         ev = WorldEvent("restart", self.tick, self.sim_t, robot=rid, wall=time.time(),
                         detail={"exit_code": float(code), "restarts": float(child.restarts)})
         with self._lock:
-            self._events_file.write(json.dumps(event_record(ev)) + "\n")
-            self._events_file.flush()
+            self._own_event(ev)
             self.views[rid].restarts = child.restarts
 
     def _start_router(self, router_args: list[str], log_path: Path) -> Child:
@@ -340,8 +351,7 @@ class Supervisor:
         ev = WorldEvent("restart", self.tick, self.sim_t, robot="", wall=time.time(),
                         detail={"exit_code": float(code), "restarts": float(router.restarts), "router": 1.0})
         with self._lock:
-            self._events_file.write(json.dumps(event_record(ev)) + "\n")
-            self._events_file.flush()
+            self._own_event(ev)
         self._write_processes(children)
 
     def _restart_world(self, world: Child, world_args: list[str], code: int, children: list[Child]) -> None:
@@ -366,8 +376,7 @@ class Supervisor:
                         detail={"exit_code": float(code), "restarts": float(world.restarts),
                                 "world": 1.0, "resume_tick": float(resume)})
         with self._lock:
-            self._events_file.write(json.dumps(event_record(ev)) + "\n")
-            self._events_file.flush()
+            self._own_event(ev)
         self._write_processes(children)
 
     def _record_hang(self, child: Child, rid: str, late_for: float) -> None:
@@ -375,8 +384,7 @@ class Supervisor:
         ev = WorldEvent("hung", self.tick, self.sim_t, robot=rid, wall=time.time(),
                         detail={"late_seconds": round(late_for, 3), "pid": float(child.pid or -1)})
         with self._lock:
-            self._events_file.write(json.dumps(event_record(ev)) + "\n")
-            self._events_file.flush()
+            self._own_event(ev)
             v = self.views[rid]
             v.hangs += 1
             v.late_since = None
@@ -419,6 +427,7 @@ class Supervisor:
         node.subscribe(keys.all_status(), RobotStatus, self._on_status)
         node.subscribe(keys.truth(), Truth, self._on_truth)
         node.watch_alive(keys.all_alive(), self._on_alive)
+        self._publish_event = node.publisher(keys.supervisor_events(), lossless=False).put
         node.declare_alive("supervisor", "up")
         connect = client_endpoint(self.listen)
         common = ["--connect", connect, "--seed", str(self.seed)]
@@ -476,6 +485,7 @@ class Supervisor:
             # after `end` the world exits by itself; a SIGTERM during its interpreter's
             # teardown would kill it with the default action, so give it time first
             world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
+            self._publish_event = None
             node.close()
             router.stop(timeout=3.0)
             self._events_file.close()

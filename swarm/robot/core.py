@@ -5,7 +5,8 @@ the robot itself).
 (the one reward sum: transition rewards plus reward rates times the step), hands the motivation
 state to the controller and returns a `Step`: its command with the LED set to the well-being
 (§4.3, §8.5), the status when one is due (every `status_period` simulated seconds) and whether a
-checkpoint is due (every `checkpoint_period`). Both grids are shifted by the robot's place in the
+checkpoint is due (every `checkpoint_period`), and the imitator's recognition when it made one
+(for the view). Both grids are shifted by the robot's place in the
 fleet, so that not every robot's status or checkpoint falls on the same tick. It also counts
 ticks and own deliveries, and turns its knowledge into plain data and back (`knowledge`,
 `restore`). `RobotProcess` publishes what `step` returns and writes the checkpoint; the in-process
@@ -21,9 +22,12 @@ from typing import Any
 from swarm.config import Scenario
 from swarm.motivation import MotivationState
 from swarm.motivation import build as build_motivation
-from swarm.protocol import Command, Perception, RobotStatus
+from swarm.protocol import Command, Perception, Recognition, RobotStatus
 from swarm.robot.controller import make_controller
 from swarm.seeding import robot_rng
+
+MAX_SEGMENTS = 1000
+"""Longest timeline a published recognition carries (the newest stretches; the codec's bound)."""
 
 
 def next_time(t: float, period: float, phase: float) -> float:
@@ -41,6 +45,8 @@ class Step:
     """The robot's status, when one is due."""
     checkpoint: bool = False
     """Whether its knowledge is due to be saved (after this step)."""
+    recognition: Recognition | None = None
+    """Its imitator's recognition made in this step, if any (for the view)."""
 
 
 class Robot:
@@ -74,6 +80,7 @@ class Robot:
         """1 when it started from the previous checkpoint because the newest was bad."""
         self.checkpoint_failures = 0
         """Checkpoint writes that failed (the host counts them)."""
+        self._last_recognition: dict | None = None
 
     def step(self, p: Perception) -> Step:
         """The command for this perception (its LED the well-being), the status if one is due,
@@ -86,7 +93,20 @@ class Robot:
         due = p.t >= self._next_ckpt
         if due:
             self._next_ckpt = next_time(p.t, self.cfg.checkpoint_period, self.phase)
-        return Step(cmd, status, due)
+        return Step(cmd, status, due, self.new_recognition())
+
+    def new_recognition(self) -> Recognition | None:
+        """The imitator's newest recognition if it was made since the last call, else None."""
+        imitator = getattr(self.controller, "imitator", None)
+        log = getattr(imitator, "log", None)
+        if not log or log[-1] is self._last_recognition:
+            return None
+        e = self._last_recognition = log[-1]
+        segments = tuple((float(a), float(b), lab or "") for a, b, lab in e["timeline"])
+        return Recognition(robot=self.id, t=float(self.last_perception.t),
+                           demonstrator=str(e["demonstrator"]), t_start=float(e["t_start"]),
+                           t_end=float(e["t_end"]), timeline=segments[-MAX_SEGMENTS:],
+                           imported=int(e["imported"]))
 
     def status(self) -> RobotStatus:
         """Its status after the last step."""

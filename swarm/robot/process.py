@@ -42,6 +42,7 @@ class RobotProcess:
         self._perceptions = node.subscribe_queue(keys.perception(robot_id), Perception)
         self._cmd = node.publisher(keys.cmd(robot_id), lossless=self.lockstep)
         self._status = node.publisher(keys.status(robot_id), lossless=False)
+        self._recognition = node.publisher(keys.recognition(robot_id), lossless=False)
 
     def _restore(self) -> None:
         loaded = checkpoint.load(self._ckpt, self.id)
@@ -81,6 +82,8 @@ class RobotProcess:
             self.save_checkpoint()
         if step.status is not None:
             self._status.put(step.status)
+        if step.recognition is not None:
+            self._recognition.put(step.recognition)
 
     def run(self, stop: threading.Event) -> None:
         """Serve perceptions until `stop` is set."""

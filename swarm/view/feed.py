@@ -189,18 +189,20 @@ class LiveFeed(_Feed):
                                 config_file=zenoh_config)
         self.fleet = fleet
         self._node = None
+        self._recognitions: dict[str, dict] = {}
 
     def scene(self) -> dict:
         return {**scene(self.scenario), "mode": "live", "fleet": self.fleet}
 
     def recognitions(self) -> dict[str, dict]:
-        """Not on the bus (knowledge checkpoints stay with each robot process)."""
-        return {}
+        """Each imitating robot's newest recognition, as its process published it."""
+        with self._lock:
+            return dict(self._recognitions)
 
     def start(self) -> None:
         from swarm.bus.node import Node
         from swarm.fleet.supervisor import status_record, truth_record
-        from swarm.protocol import RobotStatus, Truth, WorldEvent
+        from swarm.protocol import Recognition, RobotStatus, Truth, WorldEvent
 
         if self._node is not None:
             return  # already open (the CLI opens it first, so that a bad --connect is one line)
@@ -210,9 +212,23 @@ class LiveFeed(_Feed):
         node.subscribe(k.truth(), Truth, lambda _k, tr: self._record("truth", truth_record(tr)))
         node.subscribe(k.all_status(), RobotStatus,
                        lambda _k, st: self._record("status", status_record(st)))
-        node.subscribe(k.events(), WorldEvent, lambda _k, ev: self._record("event", {
-            "kind": ev.kind, "tick": ev.tick, "t": ev.t, "robot": ev.robot, "object": ev.object,
-            "base": ev.base, "detail": dict(ev.detail)}))
+        def event(_k: str, ev: WorldEvent) -> None:
+            self._record("event", {"kind": ev.kind, "tick": ev.tick, "t": ev.t, "robot": ev.robot,
+                                   "object": ev.object, "base": ev.base, "detail": dict(ev.detail)})
+
+        def recognition(key: str, r: Recognition) -> None:
+            rid = k.robot_of(key)  # the key says whose it is (the ACL guards keys, not payloads)
+            if rid is None:
+                return
+            with self._lock:
+                self._recognitions[rid] = {
+                    "demonstrator": r.demonstrator, "t_start": r.t_start, "t_end": r.t_end,
+                    "timeline": [[a, b, lab or None] for a, b, lab in r.timeline],
+                    "imported": r.imported}
+
+        node.subscribe(k.events(), WorldEvent, event)
+        node.subscribe(k.supervisor_events(), WorldEvent, event)  # restarts, hung robots
+        node.subscribe(k.all_recognitions(), Recognition, recognition)
 
     def close(self) -> None:
         if self._node is not None:

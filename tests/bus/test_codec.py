@@ -10,6 +10,7 @@ from swarm.errors import ProtocolError
 from swarm.protocol import (
     Command,
     Perception,
+    Recognition,
     RobotStatus,
     SeenBase,
     SeenObject,
@@ -37,6 +38,8 @@ MESSAGES = [
     RobotStatus("r1", 7, 0.7, "scripted", "carry", 2, 0.3, dropped=1, extra={"regions": 4.0}),
     WorldEvent("delivered", 9, 0.9, "r1", 3, "red", wall=1.7e9, detail={"x": 1.0}),
     Truth(3, 0.3, robots=(TruthRobot("r1", 1, 2, 0.5, 0.1),), objects=(TruthObject(0, 1, 2, 0),)),
+    Recognition("r2", 40.0, "r1", 10.0, 39.5, ((10.0, 20.0, "approach_object"), (20.0, 39.5, "")),
+                imported=3),
 ]
 
 
@@ -104,7 +107,19 @@ def test_unknown_event_kind_is_rejected():
 
 
 def test_every_type_has_a_version():
-    assert set(codec.schema_versions()) == {"perception", "cmd", "status", "event", "truth"}
+    assert set(codec.schema_versions()) == {"perception", "cmd", "status", "event", "truth",
+                                            "recognition"}
+
+
+def test_a_bad_recognition_is_rejected_naming_the_field():
+    data = msgpack.unpackb(codec.encode(MESSAGES[-1]))
+    data["timeline"][1] = [20.0, math.nan, ""]
+    with pytest.raises(ProtocolError, match=r"^recognition.timeline\[1\]\[1\]: non-finite"):
+        codec.decode(msgpack.packb(data), Recognition)
+    data = msgpack.unpackb(codec.encode(MESSAGES[-1]))
+    data["imported"] = -1
+    with pytest.raises(ProtocolError, match=r"^recognition.imported"):
+        codec.decode(msgpack.packb(data), Recognition)
 
 
 def test_paths_are_named_at_every_depth():

@@ -15,7 +15,8 @@ def test_the_acl_denies_by_default_and_gives_each_robot_only_its_own_keys():
     assert acl["enabled"] and acl["default_permission"] == "deny"
     rules = {r["id"]: r for r in acl["rules"]}
     assert rules["robot-r1-pub"]["key_exprs"] == ["swarm/f/robot/r1/cmd", "swarm/f/robot/r1/status",
-                                                  "swarm/f/robot/r1/knowledge"]
+                                                  "swarm/f/robot/r1/knowledge",
+                                                  "swarm/f/robot/r1/recognition"]
     assert rules["robot-r1-pub"]["flows"] == ["ingress"]
     assert rules["robot-r1-pub"]["messages"] == ["put", "delete"]
     assert rules["robot-r1-sub"]["key_exprs"] == ["swarm/f/robot/r1/perception"]
@@ -35,6 +36,14 @@ def test_the_acl_denies_by_default_and_gives_each_robot_only_its_own_keys():
     assert matching["messages"] == ["declare_subscriber"] and matching["flows"] == ["egress"]
     policies = {p["subjects"][0]: p["rules"] for p in acl["policies"]}
     assert "robot-r2-pub" not in policies["robot-r1"]
+    # the supervisor (alone) publishes its restarts on supervisor/events; a monitor puts nothing
+    assert rules["supervisor-pub"]["key_exprs"] == ["swarm/f/supervisor/events"]
+    granted = {s: [r for p in acl["policies"] if s in p["subjects"] for r in p["rules"]]
+               for s in ("supervisor", "monitor")}
+    assert "supervisor-pub" in granted["supervisor"] and "supervisor-pub" not in granted["monitor"]
+    assert not any(rules[r]["flows"] == ["ingress"] and {"put", "delete"} & set(rules[r]["messages"])
+                   for r in granted["monitor"])
+    assert {s["id"]: s["usernames"] for s in acl["subjects"]}["monitor"] == ["monitor"]
     assert {s["id"]: s["usernames"] for s in acl["subjects"]}["robot-r1"] == ["robot-r1"]
 
 

@@ -79,3 +79,30 @@ def test_status_and_checkpoints_fall_on_each_robots_phase_of_the_grid():
             assert late < dt - 1e-9, (rid, t)
         assert len(status) == pytest.approx(25.0 / cfg.status_period, abs=1.5)
         assert len(ckpt) == pytest.approx(25.0 / cfg.checkpoint_period, abs=1.5)
+
+
+def test_each_recognition_the_imitator_makes_comes_out_of_one_step():
+    """Robot.step hands on the imitator's newest recognition once (the robot process publishes
+    it on robot/<id>/recognition for the view), as its log has it."""
+    sc = cfgmod.load(CONFIGS / "demo.toml")
+    got: dict[str, list] = {}
+
+    def on_start(robot: Robot) -> None:
+        step = robot.step
+
+        def recording_step(p):
+            out = step(p)
+            if out.recognition is not None:
+                got.setdefault(robot.id, []).append(out.recognition)
+            return out
+        robot.step = recording_step
+
+    run = inproc.run(sc, 1, sim_seconds=300.0, on_start=on_start)
+    assert got, "no recognition in 300 s"
+    for rid, recs in got.items():
+        log = list(run.robots[rid].controller.imitator.log)
+        assert len(recs) == len(log)  # one each, none twice
+        for rec, entry in zip(recs, log):
+            assert (rec.robot, rec.demonstrator, rec.t_start, rec.t_end, rec.imported) == (
+                rid, entry["demonstrator"], entry["t_start"], entry["t_end"], entry["imported"])
+            assert [list(s) for s in rec.timeline] == [[a, b, lab or ""] for a, b, lab in entry["timeline"]]

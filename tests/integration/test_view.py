@@ -172,3 +172,45 @@ def test_view_on_a_port_in_use_is_one_line(tmp_path):
         out = swarm("view", str(tmp_path), "--port", str(s.getsockname()[1]))
     assert out.returncode == 2 and out.stderr.startswith("error: --port ")
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.timeout(600)
+def test_live_view_shows_recognitions_and_restarts_from_the_bus(tmp_path, endpoint, browser):
+    """A secure fleet of learning, imitating robots (the demo's): with the monitor's credentials
+    the page gets each imitator's newest recognition from robot/<id>/recognition and a killed
+    robot's restart from supervisor/events, not from files."""
+    import os
+    import signal
+
+    from tests.integration.conftest import wait_for_files
+
+    run = tmp_path / "run"
+    fleet = swarm_bg("up", str(CONFIGS / "demo.toml"), "--secure", "--sim-seconds", "3000",
+                     "--listen", endpoint, "--run-dir", str(run), "--quiet")
+    view = None
+    try:
+        monitor = run / "secrets" / "monitor.json5"
+        (run / "secrets").mkdir(parents=True, exist_ok=True)
+        wait_for_files(run / "secrets", monitor.exists, 60, f"{monitor} to appear")
+        view = swarm_bg("view", "--connect", endpoint, "--fleet", "demo", "--zenoh-config",
+                        str(monitor), "--config", str(CONFIGS / "demo.toml"), "--port", str(free_port()))
+        page = browser.new_page(viewport={"width": 1300, "height": 760})
+        page.goto(_serving(view))
+        page.wait_for_function("window.view && window.view.ready && "
+                               "Object.keys(window.view.recognitions).length > 0", timeout=400000)
+        recs = page.evaluate("window.view.recognitions")
+        ids = {r["id"] for r in page.evaluate("window.view.scene.robots")}
+        for rid, rec in recs.items():
+            assert rid in ids and rec["demonstrator"] in ids - {rid}
+            assert rec["t_start"] <= rec["t_end"] and rec["imported"] >= 0
+            assert all(rec["t_start"] - 1e-6 <= a <= b <= rec["t_end"] + 1e-6
+                       for a, b, _ in rec["timeline"])
+        assert page.locator("#robots tbody tr").count() == len(ids)
+        victim = sorted(ids)[0]
+        pid = json.loads((run / "processes.json").read_text())[victim]["pid"]
+        os.kill(pid, signal.SIGKILL)
+        page.wait_for_function(f"window.view.ticker.some(l => l.includes('restart {victim}'))",
+                               timeout=120000)
+    finally:
+        _stop(view, fleet)
+    assert any(e["kind"] == "restart" and e["robot"] == victim for e in events(run))
