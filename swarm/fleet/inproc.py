@@ -2,10 +2,11 @@
 no bus in between.
 
 It follows the world process' lockstep loop tick for tick: perceptions of tick k to every
-robot, each robot's command for k applied, one control period stepped. With `roundtrip` (the
-default) every perception and command goes through the wire codec (msgpack) as on the bus, so a
-run here is the fleet's run with the same seed, and a tool can stop at any tick and look inside
-any robot (`swarm debug`).
+robot, each robot's command for k applied, one control period stepped, so a run here is the
+fleet's run with the same seed, and a tool can stop at any tick and look inside any robot
+(`swarm debug`). The wire codec is lossless, so perceptions and commands are handed over as
+they are; with `roundtrip` every one goes through msgpack as on the bus (the same run, tested
+in tests/integration/test_inproc.py; it cost 10 % of a learning run's wall time).
 
 With a `run_dir` it is `swarm up --engine inproc`: it writes what a fleet's run directory holds
 for the same seed — `config.toml`, `events.jsonl` (the world's events with the `start` and `end`
@@ -88,7 +89,7 @@ class _Files:
 
 
 def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
-        episodes: int | None = None, roundtrip: bool = True,
+        episodes: int | None = None, roundtrip: bool = False,
         on_tick: Callable[[InprocRun, dict[str, Perception]], bool | None] | None = None,
         on_start: Callable[[Robot], None] | None = None,
         run_dir: Path | None = None, stop: threading.Event | None = None) -> InprocRun:

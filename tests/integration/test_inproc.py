@@ -89,3 +89,16 @@ def test_inproc_refuses_what_needs_a_fleet(tmp_path):
     assert r.returncode != 0 and "--realtime needs the fleet engine" in r.stderr
     r = swarm("up", str(CONFIGS / "ctf3.toml"), "--engine", "warp", "--run-dir", str(tmp_path / "b"))
     assert r.returncode != 0 and "--engine: 'warp' is not an engine" in r.stderr
+
+
+def test_the_wire_codec_changes_nothing_of_a_learning_imitating_run():
+    """inproc hands perceptions and commands over as they are: through msgpack (roundtrip) the
+    run is the same, event for event and in every robot's knowledge."""
+    from swarm.fleet import inproc
+
+    sc = cfgmod.load(CONFIGS / "demo.toml")
+    runs = [inproc.run(sc, 4, sim_seconds=150.0, roundtrip=rt) for rt in (True, False)]
+    assert [json.dumps(r.knowledge(), sort_keys=True) for r in runs[0].robots.values()] == [
+        json.dumps(r.knowledge(), sort_keys=True) for r in runs[1].robots.values()]
+    assert runs[0].events == runs[1].events and any(e.kind == "delivered" for e in runs[0].events)
+    assert runs[0].commands == runs[1].commands
