@@ -470,6 +470,12 @@ class Simulation:
                         for j, o in enumerate(self._objects))
         return Truth(tick=self.tick, t=self.t, robots=robots, objects=objects)
 
+    def render_rgb(self, size: int = 480) -> np.ndarray:
+        """A top-down picture of the arena as an RGB array (size, size, 3) of uint8."""
+        from world.render import top_down_image
+
+        return top_down_image(self._client, self.scenario.world.arena.size, size)
+
     def render_png(self, path: str | Path) -> None:
         """Write a top-down picture of the arena (about 480x480) to `path`."""
         from world.render import render_top_down

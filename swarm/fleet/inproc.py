@@ -88,6 +88,53 @@ class _Files:
             f.close()
 
 
+class Lockstep:
+    """The lockstep loop of the world process, in this process, a tick at a time: the world's
+    `Simulation` and a `Robot` core for every robot not in `external` (whose commands the caller
+    gives: `swarm.env`). One tick: `perceive()`, a command per robot (`Robot.step` or the
+    caller's) to `apply`, then `advance()`. `run` below and the PettingZoo env drive it."""
+
+    def __init__(self, scenario: Scenario, seed: int, roundtrip: bool = False,
+                 external: frozenset[str] | set[str] = frozenset()) -> None:
+        from world.sim import Simulation  # pybullet only behind world/
+
+        unknown = sorted(set(external) - set(scenario.robot_ids))
+        if unknown:
+            raise ValueError(f"no robot {unknown[0]!r} in the scenario")
+        self.scenario = scenario
+        self.roundtrip = roundtrip
+        self.sim = Simulation(scenario, world_rng(seed, len(scenario.robots)))
+        self.robots = {rid: Robot(scenario, rid, seed) for rid in self.sim.robot_ids
+                       if rid not in external}
+        self.delivered = dict.fromkeys(self.sim.robot_ids, 0)
+        """Deliveries per robot, from the world's events (the world process' stop rule)."""
+
+    def perceive(self) -> dict[str, Perception]:
+        """Every robot's perception of the current tick."""
+        percs = self.sim.perceptions()
+        if self.roundtrip:
+            percs = {rid: codec.decode(codec.encode(p), Perception) for rid, p in percs.items()}
+        return percs
+
+    def apply(self, robot_id: str, cmd: Command) -> Command:
+        """Hand a robot's command to the world (through the codec with `roundtrip`)."""
+        if self.roundtrip:
+            cmd = codec.decode(codec.encode(cmd), Command)
+        self.sim.apply(robot_id, cmd)
+        return cmd
+
+    def advance(self) -> list[WorldEvent]:
+        """Step the world one control period; its events (deliveries counted)."""
+        events = self.sim.step()
+        for ev in events:
+            if ev.kind == "delivered" and ev.robot in self.delivered:
+                self.delivered[ev.robot] += 1
+        return events
+
+    def close(self) -> None:
+        self.sim.close()
+
+
 def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
         episodes: int | None = None, roundtrip: bool = False,
         on_tick: Callable[[InprocRun, dict[str, Perception]], bool | None] | None = None,
@@ -98,8 +145,6 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
     `on_tick(run, perceptions)` after each robot has answered (True stops). With `run_dir`,
     write the run's files there (see the module's docstring). `stop` set (by a signal handler)
     ends the run after the current tick; its summary then says interrupted."""
-    from world.sim import Simulation  # pybullet only behind world/
-
     if sim_seconds is None and episodes is None:
         raise ValueError("give sim_seconds or episodes")
     out = InprocRun(robots={})
@@ -107,71 +152,65 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
     ckpt = {rid: checkpoint.path_for(run_dir, rid) for rid in scenario.robot_ids} if files else {}
     truth_every = scenario.world.truth_every
     wall0 = time.monotonic()
+    loop: Lockstep | None = None
     try:
-        with Simulation(scenario, world_rng(seed, len(scenario.robots))) as sim:
-            out.robots = {rid: Robot(scenario, rid, seed) for rid in sim.robot_ids}
-            out.sim = sim
-            for robot in out.robots.values():
-                if on_start is not None:
-                    on_start(robot)
-            if files:
-                files.event(WorldEvent("start", 0, 0.0,
-                                       detail={"robots": float(len(sim.robot_ids))}))
-            delivered = dict.fromkeys(sim.robot_ids, 0)
-            while True:
-                if stop is not None and stop.is_set():
-                    out.interrupted = True
-                    break
-                if sim_seconds is not None and sim.t >= sim_seconds - 1e-9:
-                    break
-                if episodes is not None and all(n >= episodes for n in delivered.values()):
-                    break
-                percs = sim.perceptions()
-                for rid, p in percs.items():
-                    if roundtrip:
-                        p = codec.decode(codec.encode(p), Perception)
-                    robot = out.robots[rid]
-                    step = robot.step(p)
-                    cmd = step.command
-                    if files:
-                        if step.checkpoint:
-                            checkpoint.save_knowledge(robot, ckpt[rid])
-                        if step.status is not None:
-                            files.robot_status(step.status)
-                    if roundtrip:
-                        cmd = codec.decode(codec.encode(cmd), Command)
-                    sim.apply(rid, cmd)
-                    out.commands[rid] = cmd
-                for ev in sim.step():
-                    out.events.append(ev)
-                    if files:
-                        files.event(ev)
-                    if ev.kind == "delivered" and ev.robot in delivered:
-                        delivered[ev.robot] += 1
-                if files and sim.tick % truth_every == 0:
-                    files.truth.write(json.dumps(files.truth_record(sim.truth())) + "\n")
-                    files.truth.flush()  # followed live by `swarm view RUN_DIR --follow`, `swarm demo`
-                    files.status.flush()
-                out.ticks, out.sim_seconds = sim.tick, sim.t
-                if on_tick is not None and on_tick(out, percs):
-                    break
-            if files:
-                for rid, robot in out.robots.items():
-                    checkpoint.save_knowledge(robot, ckpt[rid])
-                try:
-                    sim.render_png(files.dir / "arena.png")
-                except Exception:  # noqa: BLE001 (a picture must not fail the run)
-                    pass
-                counters = {"ticks": float(sim.tick), "sim_seconds": sim.t, "late": 0.0,
-                            "dropped": 0.0, "unknown_cmds": 0.0, "duplicate_cmds": 0.0,
-                            "future_cmds": 0.0,
-                            "deliveries": float(sum(delivered.values()))}
-                if not out.interrupted:  # as the fleet: no `end` when it was stopped
-                    end = WorldEvent("end", sim.tick, sim.t, detail=counters)
-                    files.event(end)
-                    out.events.append(end)
-                _write_summary(files.dir, scenario, seed, out, time.monotonic() - wall0)
+        loop = Lockstep(scenario, seed, roundtrip)
+        sim, delivered = loop.sim, loop.delivered
+        out.robots = loop.robots
+        out.sim = sim
+        for robot in out.robots.values():
+            if on_start is not None:
+                on_start(robot)
+        if files:
+            files.event(WorldEvent("start", 0, 0.0, detail={"robots": float(len(sim.robot_ids))}))
+        while True:
+            if stop is not None and stop.is_set():
+                out.interrupted = True
+                break
+            if sim_seconds is not None and sim.t >= sim_seconds - 1e-9:
+                break
+            if episodes is not None and all(n >= episodes for n in delivered.values()):
+                break
+            percs = loop.perceive()
+            for rid, p in percs.items():
+                robot = out.robots[rid]
+                step = robot.step(p)
+                if files:
+                    if step.checkpoint:
+                        checkpoint.save_knowledge(robot, ckpt[rid])
+                    if step.status is not None:
+                        files.robot_status(step.status)
+                out.commands[rid] = loop.apply(rid, step.command)
+            for ev in loop.advance():
+                out.events.append(ev)
+                if files:
+                    files.event(ev)
+            if files and sim.tick % truth_every == 0:
+                files.truth.write(json.dumps(files.truth_record(sim.truth())) + "\n")
+                files.truth.flush()  # followed live by `swarm view RUN_DIR --follow`, `swarm demo`
+                files.status.flush()
+            out.ticks, out.sim_seconds = sim.tick, sim.t
+            if on_tick is not None and on_tick(out, percs):
+                break
+        if files:
+            for rid, robot in out.robots.items():
+                checkpoint.save_knowledge(robot, ckpt[rid])
+            try:
+                sim.render_png(files.dir / "arena.png")
+            except Exception:  # noqa: BLE001 (a picture must not fail the run)
+                pass
+            counters = {"ticks": float(sim.tick), "sim_seconds": sim.t, "late": 0.0,
+                        "dropped": 0.0, "unknown_cmds": 0.0, "duplicate_cmds": 0.0,
+                        "future_cmds": 0.0,
+                        "deliveries": float(sum(delivered.values()))}
+            if not out.interrupted:  # as the fleet: no `end` when it was stopped
+                end = WorldEvent("end", sim.tick, sim.t, detail=counters)
+                files.event(end)
+                out.events.append(end)
+            _write_summary(files.dir, scenario, seed, out, time.monotonic() - wall0)
     finally:
+        if loop is not None:
+            loop.close()
         if files:
             files.close()
     return out
