@@ -137,7 +137,9 @@ class SwarmEnv(ParallelEnv):
         self._first_reset = False
         self.close()
         self.seed = int(seed)
-        self._loop = Lockstep(self.scenario, self.seed, external=set(self.possible_agents))
+        # the codec is lossless (tests/integration/test_inproc.py): no round trip here
+        self._loop = Lockstep(self.scenario, self.seed, roundtrip=False,
+                              external=set(self.possible_agents))
         values = {b.id: b.value for b in self.scenario.world.bases}
         self._motivation = {a: build_motivation(self.scenario.motivation, values)
                             for a in self.possible_agents}

@@ -4,9 +4,11 @@ no bus in between.
 It follows the world process' lockstep loop tick for tick: perceptions of tick k to every
 robot, each robot's command for k applied, one control period stepped, so a run here is the
 fleet's run with the same seed, and a tool can stop at any tick and look inside any robot
-(`swarm debug`). The wire codec is lossless, so perceptions and commands are handed over as
-they are; with `roundtrip` every one goes through msgpack as on the bus (the same run, tested
-in tests/integration/test_inproc.py; it cost 10 % of a learning run's wall time).
+(`swarm debug`). With `roundtrip` (the default, as issue 18 asks: what a robot sees is bit for
+bit what it would receive over Zenoh) every perception and command goes through the wire codec;
+the codec is lossless, so without it the run is the same (tested in
+tests/integration/test_inproc.py: event for event and in every robot's knowledge), about 10 %
+faster: the PettingZoo env (`swarm.env`) hands them over as they are.
 
 With a `run_dir` it is `swarm up --engine inproc`: it writes what a fleet's run directory holds
 for the same seed — `config.toml`, `events.jsonl` (the world's events with the `start` and `end`
@@ -94,7 +96,7 @@ class Lockstep:
     gives: `swarm.env`). One tick: `perceive()`, a command per robot (`Robot.step` or the
     caller's) to `apply`, then `advance()`. `run` below and the PettingZoo env drive it."""
 
-    def __init__(self, scenario: Scenario, seed: int, roundtrip: bool = False,
+    def __init__(self, scenario: Scenario, seed: int, roundtrip: bool = True,
                  external: frozenset[str] | set[str] = frozenset()) -> None:
         from world.sim import Simulation  # pybullet only behind world/
 
@@ -136,7 +138,7 @@ class Lockstep:
 
 
 def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
-        episodes: int | None = None, roundtrip: bool = False,
+        episodes: int | None = None, roundtrip: bool = True,
         on_tick: Callable[[InprocRun, dict[str, Perception]], bool | None] | None = None,
         on_start: Callable[[Robot], None] | None = None,
         run_dir: Path | None = None, stop: threading.Event | None = None) -> InprocRun:
