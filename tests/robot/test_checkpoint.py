@@ -90,3 +90,41 @@ def test_knowledge_that_is_not_plain_json_is_a_failed_write_not_a_crash(tmp_path
     with pytest.raises(ck.CheckpointWriteError, match="not plain JSON"):
         ck.save(path, "r1", 20, 2.0, {"distances": {"r2": float("nan")}}, {})
     assert ck.load(path, "r1").data["t"] == 1.0
+
+
+@pytest.mark.parametrize("bad", [[[0.5, 1.0], [float("nan"), 2.0]], [1.0, float("inf")],
+                                 {"rows": ((1.0, float("-inf")),)}])
+def test_a_nan_or_infinity_deep_in_the_training_rows_is_refused(tmp_path, bad):
+    # orjson would write them as null: the check is ours
+    path = ck.path_for(tmp_path, "r1")
+    with pytest.raises(ck.CheckpointWriteError, match="not plain JSON"):
+        ck.save(path, "r1", 1, 0.1, {"models": bad}, {})
+    assert not path.exists()
+
+
+def test_finite_numbers_whose_sum_overflows_are_kept(tmp_path):
+    path = ck.path_for(tmp_path, "r1")
+    ck.save(path, "r1", 1, 0.1, {"x": [1e308, 1e308, None, 2]}, {"mu": [0.5]})
+    assert ck.load(path, "r1").data["controller"] == {"x": [1e308, 1e308, None, 2]}
+
+
+def test_version_2_checkpoints_are_still_verified(tmp_path):
+    # version 2 summed the json module's canonical text; a flipped value is still caught
+    path = ck.path_for(tmp_path, "r1")
+    data = {"format": ck.FORMAT, "version": 2, "robot": "r1", "tick": 10, "t": 1.0,
+            "controller": {"q": [1e-05, 0.1]}, "motivation": {}}
+    data["checksum"] = ck.checksum(data)
+    path.parent.mkdir()
+    path.write_text(json.dumps(data))
+    assert ck.load(path, "r1").data["controller"] == {"q": [1e-05, 0.1]}
+    path.write_text(json.dumps(data | {"t": 2.0}))
+    with pytest.raises(ck.CheckpointError, match="checksum"):
+        ck.load(path, "r1")
+
+
+def test_the_file_is_the_canonical_body_with_its_checksum(tmp_path):
+    path = ck.path_for(tmp_path, "r1")
+    ck.save(path, "r1", 3, 0.3, {"b": 1, "a": [0.25]}, {"mu": [1.0]})
+    data = json.loads(path.read_text())
+    assert data["version"] == 3 and data["checksum"] == ck.checksum(data)
+    assert path.read_bytes().startswith(b'{"controller":{"a":[0.25],"b":1},"format":')
