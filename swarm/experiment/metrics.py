@@ -151,6 +151,9 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
 
 
 LATE_EPISODES = (26, 50)
+FIRST_EPISODES = 10
+"""The first deliveries of a robot in which issue 19 asks how often it found the best base
+(§8.6.1: "more difficult and unlikely to reach")."""
 """Episodes over which a run's late reward rate is taken (the second half of §8.6.1's 50)."""
 
 
@@ -168,8 +171,9 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
                sim_seconds: float, values: dict[str, float] | None = None) -> dict[str, float]:
     """Scalar metrics of one run: deliveries, reward per robot-second, base shares, G(X); with
     the base values also the share of the best base after each robot's first visit there
-    (the robots' mean, robots that never reached it left out) and the reward per robot-second
-    over episodes 26-50 (each robot's reward over its time in them, averaged)."""
+    (the robots' mean, robots that never reached it left out), the share of the best base among
+    each robot's first ten deliveries (the robots' mean), and the reward per robot-second over
+    episodes 26-50 (each robot's reward over its time in them, averaged)."""
     counts = [sum(1 for e in eps if e.base == b) for b in bases]
     total = sum(counts)
     out = {
@@ -185,18 +189,22 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
         out[f"share_{b}"] = c / total if total else math.nan
     if values:
         best = max(values, key=values.get)
-        shares, late = [], []
+        shares, late, early = [], [], []
         lo, hi = LATE_EPISODES
         for r in robots:
             mine = [e for e in eps if e.robot == r]
             hit, n = best_after_first(mine, best)
             if n:
                 shares.append(hit / n)
+            first = [e for e in mine if e.index <= FIRST_EPISODES]
+            if first:
+                early.append(sum(e.base == best for e in first) / len(first))
             window = [e for e in mine if lo <= e.index <= hi]
             span = sum(e.duration for e in window)
             if window and span > 0:
                 late.append(sum(e.reward for e in window) / span)
         out["best_after_first"] = _mean(shares)
+        out["best_first_ten"] = _mean(early)
         out["late_reward_per_s"] = _mean(late)
     return out
 

@@ -26,6 +26,7 @@ SCALARS = [
     ("reward_per_s", "reward per robot-second", "reward_rate"),
     ("late_reward_per_s", "reward per robot-second over episodes 26-50", "reward_rate"),
     ("best_after_first", "share of the best base after a robot's first visit", "base_share"),
+    ("best_first_ten", "share of the best base in a robot's first ten deliveries", "base_share"),
     ("mean_episode_time", "mean time per episode (s)", "time"),
     ("homogeneity", "goal-choice homogeneity G(X)", "homogeneity"),
     ("drops", "grasps lost per run", "failures"),
@@ -160,7 +161,7 @@ def build(out: Path) -> dict:
     with open(out / "runs.csv", "w", newline="") as f:
         w = csv.writer(f)
         total_keys = ["deliveries", "reward", "reward_per_s", "late_reward_per_s",
-                      "best_after_first", "mean_episode_time", "homogeneity", "drops",
+                      "best_after_first", "best_first_ten", "mean_episode_time", "homogeneity", "drops",
                       *[f"share_{b}" for b in all_bases]]
         w.writerow(["condition", "seed", "status", "sim_seconds", "wall_seconds", "rtf",
                     "late_commands", "restarts", *total_keys, "log"])

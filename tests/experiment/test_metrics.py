@@ -105,3 +105,12 @@ def test_share_of_the_best_base_after_the_first_visit_and_the_late_reward_rate()
     assert t["best_after_first"] == pytest.approx(0.5)  # a's 2 of 4; b has no first visit
     assert t["late_reward_per_s"] == pytest.approx(20.0 / 5.0)  # only b reached episode 26
     assert "best_after_first" not in run_totals(eps, BASES, ["a", "b"], 150.0)
+
+
+def test_share_of_the_best_base_in_the_first_ten_deliveries():
+    log = [ev("start", 0.0)]
+    a = ["red", "black", "red", "red", "red", "red", "red", "red", "red", "black", "black", "black"]
+    log += [ev("delivered", 10.0 * (i + 1), "a", b) for i, b in enumerate(a)]  # 2 of the first 10
+    log += [ev("delivered", 5.0 * (i + 1), "b", "yellow") for i in range(4)]  # 0 of 4
+    t = run_totals(episodes(log, VALUES, ["a", "b"]), BASES, ["a", "b"], 150.0, VALUES)
+    assert t["best_first_ten"] == pytest.approx((0.2 + 0.0) / 2)
