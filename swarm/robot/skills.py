@@ -25,7 +25,8 @@ exploration of P_f (Fig. 5.4) in the very regions where it was greedy.
 The steering reuses the scripted controller's functions, so the "manual skills" condition and
 the scripted robots behave alike; both pass robots in their path (`scripted.detour`). §8.6.1
 names the skills and says nothing of how they steer: passing others is our choice, measured
-above, and `avoid_robots = false` keeps skills that drive straight at their target. Pure: no I/O, no clock (time is `Perception.t`).
+above, and `avoid_robots = false` keeps skills that drive straight at their target. Pure: no
+I/O, no clock (time is `Perception.t`).
 """
 
 from __future__ import annotations

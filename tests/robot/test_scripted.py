@@ -106,7 +106,7 @@ def _meet(avoid: bool) -> tuple[float, list[float]]:
             x, y, th = pose[i]
             c, s = np.cos(th), np.sin(th)
 
-            def local(px, py):
+            def local(px, py, c=c, s=s, x=x, y=y):
                 return (c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y))
             gx, gy = local(*goal[i])
             ox, oy = local(*pose[1 - i][:2])

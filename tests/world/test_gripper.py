@@ -140,7 +140,7 @@ def test_raised_gripper_cannot_seize(make_sim, drive):
 
 
 def _floor_load(sim, obj_body, robot_body):
-    import pybullet as p
+    from world.engine import pybullet as p
     return sum(c[9] for c in p.getContactPoints(bodyA=obj_body, physicsClientId=sim._client)
                if c[2] != robot_body)
 
@@ -151,7 +151,7 @@ def test_a_held_object_stands_on_the_floor_under_its_own_weight(make_sim, drive,
     a grasp fixed in all six directions hung the robot on its object: 49 N on the floor
     under a 1 kg object, the left wheel unloaded, and the robot could not turn for 900 s
     (ctf3, six learners, seed 1). Free along the vertical, the object carries only itself."""
-    import pybullet as p
+    from world.engine import pybullet as p
     for sliding in (True, False):
         sim = make_sim([_robot()], objects=[_object(mass=1.0)])
         sim._grippers[0].sliding = sliding
