@@ -101,6 +101,11 @@ def _client_spec(sc: cfgmod.Scenario, connect: list[str] | None, listen: list[st
 
 # --------------------------------------------------------------------------- up
 
+UntilExploredOpt = Annotated[bool, typer.Option(
+    help="Stop when every robot says it is done: each explorer has tried every object it can reach "
+         "(§9.7.2, swarm/robot/explorer.py); --sim-seconds, if given, caps the run.")]
+
+
 
 @app.command()
 @user_errors
@@ -113,6 +118,7 @@ def up(
         help="Stop after this many wall-clock seconds.")] = None,
     episodes: Annotated[int | None, typer.Option(
         help="Stop when every robot has delivered this many objects.")] = None,
+    until_explored: UntilExploredOpt = False,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace (default: lockstep).")]
     = False,
     run_dir: Annotated[Path | None, typer.Option(
@@ -156,9 +162,9 @@ def up(
             if given:
                 raise SwarmError(f"{flag} needs the fleet engine (--engine inproc runs lockstep "
                                  "without a bus)")
-        if sim_seconds is None and episodes is None:
-            raise SwarmError("--engine inproc needs --sim-seconds or --episodes (it has no Ctrl-C "
-                             "supervisor to stop it)")
+        if sim_seconds is None and episodes is None and not until_explored:
+            raise SwarmError("--engine inproc needs --sim-seconds, --episodes or --until-explored (it "
+                             "has no Ctrl-C supervisor to stop it)")
     if listen:
         check_endpoint(listen)
     sc = _load(config, seed, realtime)
@@ -191,7 +197,8 @@ def up(
 
         old = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
-            inproc.run(sc, seed_v, sim_seconds=sim_seconds, episodes=episodes, run_dir=rd, stop=stop)
+            inproc.run(sc, seed_v, sim_seconds=sim_seconds, episodes=episodes, run_dir=rd, stop=stop,
+                       until_explored=until_explored)
         finally:
             for sig, h in old.items():
                 signal.signal(sig, h)
@@ -201,7 +208,7 @@ def up(
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
-                     listen=listen, episodes=episodes, secure=secure)
+                     listen=listen, episodes=episodes, secure=secure, until_explored=until_explored)
     if quiet or not console.is_terminal:
         code = sup.run()
     else:
@@ -594,6 +601,7 @@ def world(
     sim_seconds: Annotated[float | None, typer.Option(help="Stop at this simulated time.")] = None,
     episodes: Annotated[int | None, typer.Option(
         help="Stop when every robot has delivered this many objects.")] = None,
+    until_explored: UntilExploredOpt = False,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
     run_dir: Annotated[Path | None, typer.Option(
         help="Where to write arena.png and the state snapshots (world_state.json).")] = None,
@@ -642,7 +650,7 @@ def world(
         from world.process import WorldProcess
 
         wp = WorldProcess(sc, node, sc.scenario.seed, sim_seconds, run_dir, episodes, stop,
-                          resume_tick=resume_tick)
+                          resume_tick=resume_tick, until_explored=until_explored)
         running.append(wp)
         try:
             counters = wp.run()
@@ -848,6 +856,18 @@ def experiment_report(
     _print_report_paths(Console(soft_wrap=True), directory)
 
 
+ObjectsOpt = Annotated[str, typer.Option(
+    help="Rows a compared pair's networks are learned on: shared (the objects both robots were seen "
+         "exploring) or own (all of each robot's rows); swarm/affordance/distance.py, Eq. 9.29.")]
+
+
+def _check_objects(objects: str) -> None:
+    from swarm.affordance.distance import READINGS
+
+    if objects not in READINGS:
+        raise _fail(f"--objects: {objects!r} is not allowed; use {' or '.join(READINGS)}")
+
+
 @experiment_app.command("affordances")
 @user_errors
 def experiment_affordances(
@@ -855,9 +875,11 @@ def experiment_affordances(
     robot: Annotated[str, typer.Option(help="The imitator whose distances are reported.")] = "r1",
     eta: Annotated[list[float] | None,
                    typer.Option(help="Weights of D_struct in D_AN (repeat; default Tab. 9.6's).")] = None,
+    objects: ObjectsOpt = "shared",
 ) -> None:
     """Affordance-network distances of one robot to the others over an experiment's runs, beside
-    Tab. 9.6 (§9.7.2): writes affordances.md and affordances.csv into DIRECTORY."""
+    Tab. 9.6 (§9.7.2), with the rows of every robot's table and the edges of its network: writes
+    affordances.md and affordances.csv into DIRECTORY."""
     from rich.console import Console
 
     from swarm.experiment.affordances import ETAS, aggregate, report
@@ -866,7 +888,8 @@ def experiment_affordances(
     bad = [e for e in etas if not 0.0 <= e <= 1.0]
     if bad:
         raise _fail(f"--eta must lie in [0, 1], got {bad[0]}")
-    result = aggregate(directory, robot, etas)
+    _check_objects(objects)
+    result = aggregate(directory, robot, etas, objects)
     md, csv = report(result, f"# Affordance distances of {robot} ({directory.name})\n")
     (directory / "affordances.md").write_text(md)
     (directory / "affordances.csv").write_text(csv)
@@ -900,19 +923,39 @@ def experiment_demonstrators(
 def experiment_robustness(
     directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
     robot: Annotated[str, typer.Option(help="The imitator.")] = "r1",
-    episodes: Annotated[int, typer.Option(help="Episodes per replay (§9.7.3: 35).")] = 35,
+    episodes: Annotated[int | None, typer.Option(
+        help="Episodes (trials) per replay (default §9.7.3's 35; with --clustered 70, §9.7.4: "
+             "\"over 65 trials\").")] = None,
     repeats: Annotated[int, typer.Option(help="Replays of each run's table per condition.")] = 10,
     seed: Annotated[int, typer.Option(help="Seed of the replays.")] = 0,
     clustered: Annotated[bool, typer.Option(help="Also the clustered choice (§9.7.4, Fig. 9.17).")] = False,
     unknown: Annotated[list[float] | None,
                        typer.Option(help="Unknown fractions (repeat; default 0 0.1 0.2 0.35).")] = None,
+    objects: ObjectsOpt = "shared",
+    no_success: Annotated[str, typer.Option(
+        help="An episode whose demonstrator has no success to fail at: zero (failure rate 0, no "
+             "failure signal) or drop (left out of its run's mean).")] = "zero",
 ) -> None:
-    """§9.7.3's episodes (Fig. 9.16) replayed on the affordance tables of an experiment's runs:
-    writes robustness.md, robustness.csv and robustness.png into DIRECTORY."""
+    """§9.7.3's episodes (Fig. 9.16; with --clustered Fig. 9.17) replayed on the affordance tables
+    of an experiment's runs, intervals over the runs: writes robustness.md, robustness.csv and
+    robustness.png into DIRECTORY."""
     from rich.console import Console
 
-    from swarm.experiment.robustness import FRACTIONS, experiment, plot, report
+    from swarm.experiment.robustness import (
+        CLUSTERED_EPISODES,
+        EPISODES,
+        FRACTIONS,
+        NO_SUCCESS,
+        experiment,
+        plot,
+        report,
+    )
 
+    if episodes is None:
+        episodes = CLUSTERED_EPISODES if clustered else EPISODES
+    _check_objects(objects)
+    if no_success not in NO_SUCCESS:
+        raise _fail(f"--no-success: {no_success!r} is not allowed; use {' or '.join(NO_SUCCESS)}")
     if episodes < 1 or repeats < 1:
         raise _fail(f"--episodes and --repeats must be at least 1, got {episodes}, {repeats}")
     runs = sorted(p for p in (directory / "runs").glob("*/seed-*") if (p / "knowledge").is_dir())
@@ -921,7 +964,8 @@ def experiment_robustness(
     fractions = tuple(unknown) if unknown else FRACTIONS
     if any(not 0.0 <= f < 1.0 for f in fractions):
         raise _fail(f"--unknown must lie in [0, 1), got {fractions}")
-    result = experiment(runs, robot, episodes, fractions, repeats=repeats, seed=seed, clustered=clustered)
+    result = experiment(runs, robot, episodes, fractions, repeats=repeats, seed=seed, clustered=clustered,
+                        objects=objects, no_success=no_success)
     md, csv = report(result, f"# Robustness of the demonstrator choice, {robot} ({directory.name})\n")
     (directory / "robustness.md").write_text(md)
     (directory / "robustness.csv").write_text(csv)
@@ -962,6 +1006,7 @@ def affordances(
                    typer.Option(help="Weights of D_struct in D_AN (repeat; default Tab. 9.6's "
                                 "0.1 0.25 0.5 0.75 0.9).")] = None,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write the distances here.")] = None,
+    objects: ObjectsOpt = "shared",
 ) -> None:
     """What robots found out about affordances (§9.4-9.6): their tables, the affordance network
     they learned for every robot they watched, and the distances to each (Tab. 9.6)."""
@@ -975,6 +1020,7 @@ def affordances(
     bad = [e for e in etas if not 0.0 <= e <= 1.0]
     if bad:
         raise _fail(f"--eta must lie in [0, 1], got {bad[0]}")
+    _check_objects(objects)
     found = _only(tables(run_dir), robot, "no affordance table; robots that kept one",
                   f"{run_dir}: no robot of this run kept an affordance table")
     console = Console()
@@ -988,14 +1034,15 @@ def affordances(
                           f"{unknown} tests unknown")
         if rid not in table.robots():
             continue
-        nets, dist = compare(table, rid, etas)
+        nets, dist = compare(table, rid, etas, objects)
         for r, net in nets.items():
             console.print(f"  network of {r}:")
             for line in describe(net):
                 console.print(f"    {line}")
         for r, d in dist.items():
             cells = "  ".join(f"eta {e:g}: {v:.3f}" for e, v in d["d_an"].items())
-            console.print(f"  D({rid}, {r}): D_struct {d['d_struct']}, D_param {d['d_param']:.3f}; {cells}")
+            console.print(f"  D({rid}, {r}) on {d['objects'][0]} / {d['objects'][1]} objects ({objects}): "
+                          f"D_struct {d['d_struct']:g}, D_param {d['d_param']:.3f}; {cells}")
         out[rid] = dist
     if json_file:
         json_file.write_text(json.dumps(out, indent=2))

@@ -128,6 +128,9 @@ class Command:
 
     `motor` is in [-1, 1]^2: forward speed and turn rate, scaled in the world by the robot's own
     motor limits. `grip` closes the gripper, `lift` raises it; `led` is the well-being shown.
+    `done`: the robot has finished what it came to do — an explorer has tried every object it can
+    reach (swarm/robot/explorer.py); the world's `--until-explored` stop rule reads it. It is in
+    the command, not the status, so that a lockstep run ends on the same tick every time.
     """
 
     tick: int
@@ -135,6 +138,7 @@ class Command:
     grip: bool = False
     lift: bool = False
     led: float = 0.0
+    done: bool = False
 
 
 @dataclass(frozen=True, slots=True)

@@ -127,6 +127,9 @@ def test_affordances_prints_tables_networks_and_distances(tmp_path):
     assert d["r2"]["d_an"]["0.5"] < d["r3"]["d_an"]["0.5"]
     one_line_error(runner.invoke(app, ["affordances", str(tmp_path), "--robot", "r2"]), "--robot")
     one_line_error(runner.invoke(app, ["affordances", str(tmp_path), "--eta", "2"]), "--eta")
+    one_line_error(runner.invoke(app, ["affordances", str(tmp_path), "--objects", "all"]), "--objects")
+    own = runner.invoke(app, ["affordances", str(tmp_path), "--eta", "0.5", "--objects", "own"])
+    assert own.exit_code == 0 and "D(r1, r3) on 10 / 10 objects (own)" in own.output
 
 
 def test_experiment_affordances_reports_beside_tab_9_6(tmp_path):
@@ -135,9 +138,12 @@ def test_experiment_affordances_reports_beside_tab_9_6(tmp_path):
     result = runner.invoke(app, ["experiment", "affordances", str(tmp_path), "--robot", "r1"])
     assert result.exit_code == 0, result.output
     md = (tmp_path / "affordances.md").read_text()
-    assert "| 0.5 |" in md and "0.23 | 3.69 | 2 of 2 |" in md
+    assert "| 0.5 | r1, r2 |" in md and "| 0.00 | 0.46 | 0.23 |" in md and "| 0.5 | 2 of 2 |" in md
+    assert "## Rows in r1's table" in md and "## Learned structures" in md
     csv = (tmp_path / "affordances.csv").read_text().splitlines()
-    assert csv[0].startswith("condition,seed,robot,d_struct") and len(csv) == 1 + 2 * 2
+    assert csv[0].startswith("condition,seed,robot,objects,rows_me") and len(csv) == 1 + 2 * 2
+    own = runner.invoke(app, ["experiment", "affordances", str(tmp_path), "--objects", "own"])
+    assert own.exit_code == 0 and "(`--objects own`)" in (tmp_path / "affordances.md").read_text()
     missing = runner.invoke(app, ["experiment", "affordances", str(tmp_path / "none")])
     one_line_error(missing, "no finished runs")
 
@@ -154,6 +160,21 @@ def test_experiment_robustness_writes_report_csv_and_plot(tmp_path):
     assert len((tmp_path / "robustness.csv").read_text().splitlines()) == 1 + 8
     one_line_error(runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--unknown", "1.5"]),
                    "--unknown")
+    one_line_error(runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--no-success", "x"]),
+                   "--no-success")
+    one_line_error(runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--objects", "x"]),
+                   "--objects")
+
+
+def test_experiment_robustness_clustered_runs_fig_9_17_s_trials_by_default(tmp_path):
+    from swarm.experiment.robustness import CLUSTERED_EPISODES
+
+    assert CLUSTERED_EPISODES >= 65  # §9.7.4: "it takes over 65 trials"
+    _affordance_knowledge(tmp_path / "runs" / "explore" / "seed-1", 1)
+    result = runner.invoke(app, ["experiment", "robustness", str(tmp_path), "--clustered", "--repeats", "1",
+                                 "--unknown", "0"])
+    assert result.exit_code == 0, result.output
+    assert len((tmp_path / "robustness.csv").read_text().splitlines()) == 1 + CLUSTERED_EPISODES
 
 
 def test_imitation_prints_and_plots_what_observers_recognised(tmp_path):

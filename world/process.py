@@ -10,6 +10,12 @@ their commands are received as they come (measured: `swarm bench soak`). The wor
 start until every configured robot is alive; a robot whose liveliness token disappears is frozen
 until it comes back. Commands for ids not in the scenario are ignored and counted. Zenoh
 callbacks only record what arrived; PyBullet is touched from the main thread alone.
+
+Stop rules: `sim_seconds`, `episodes` (every robot has delivered that many objects, from the
+world's own events) and `until_explored` (every robot's latest command says `done`: each explorer
+has tried every object it can reach, swarm/robot/explorer.py; in lockstep the commands of the
+tick just stepped, so the run ends on the same tick every time). The `end` event's `explored` is
+1 when that rule ended the run.
 """
 
 from __future__ import annotations
@@ -162,7 +168,7 @@ class WorldProcess:
     def __init__(self, scenario: Scenario, node: Node, seed: int,
                  sim_seconds: float | None = None, run_dir: Path | None = None,
                  episodes: int | None = None, stop: threading.Event | None = None,
-                 resume_tick: int | None = None):
+                 resume_tick: int | None = None, until_explored: bool = False):
         from world.sim import Simulation  # heavy import, only in the world process
 
         self.sc = scenario
@@ -171,6 +177,9 @@ class WorldProcess:
         self.sim = Simulation(scenario, world_rng(seed, len(scenario.robots)))
         self.sim_seconds = sim_seconds
         self.episodes = episodes
+        self.until_explored = until_explored
+        self.explored = False
+        """Whether the `until_explored` rule ended the run."""
         self._delivered: dict[str, int] = {}
         self.run_dir = run_dir
         self.lockstep = scenario.world.clock == "lockstep"
@@ -412,6 +421,11 @@ class WorldProcess:
             if self.episodes is not None and all(
                     self._delivered.get(r, 0) >= self.episodes for r in self._ids):
                 break
+            if self.until_explored:
+                with self._cond:
+                    self.explored = all(self._latest.get(r, _NONE).done for r in self._ids)
+                if self.explored:
+                    break
             self._apply_liveliness()
             if self._hold_for_restarts():
                 continue
@@ -449,6 +463,7 @@ class WorldProcess:
             "dropped": float(self.node.drops.total), "unknown_cmds": float(self.unknown_cmds),
             "duplicate_cmds": float(self.duplicate_cmds), "future_cmds": float(self.future_cmds),
             "deliveries": float(self.deliveries),
+            **({"explored": float(self.explored)} if self.until_explored else {}),
         }
         if self.run_dir is not None:
             try:

@@ -7,10 +7,14 @@ cluster-weighted D^c of Eq. 9.32). The imitatee is the nearest other robot (Eq. 
 thesis (§10.3) nobody if even that one is farther than `threshold`. A robot is imitated only when
 it is the imitatee: the hook returns it if it is among the robots whose change was just seen.
 
-Ours: a network is learned again only when its robot's rows changed since it was last learned
-(structural EM costs 35-55 ms, `swarm bench affordance`); a robot with fewer than `min_objects`
-explored objects, or the imitator itself with none, gives no distance; with no distance at all
-nobody is imitated.
+Which rows each pair's networks are learned from is `objects` (swarm/affordance/distance.py,
+beside Eq. 9.29): by default "shared", the imitator's and the other robot's networks both on the
+objects both were seen exploring (per cluster, with clustering); "own", each robot's network on
+all its rows. Ours: a network is learned again only when the rows it is learned on changed since
+it was last learned (structural EM costs 5-55 ms, `swarm bench affordance`); a robot with fewer
+than `min_objects` compared objects (with "shared": objects shared with the imitator), or with
+none of the imitator's own to compare with, gives no distance; with no distance at all nobody is
+imitated.
 
 `RandomChooser` is the reference of §9.7.3 ("random imitation"): one robot drawn at random
 among those seen so far, again at every attempt.
@@ -23,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from swarm.affordance.cluster import cluster_objects, object_features
-from swarm.affordance.distance import choose_imitatee, d_an, d_clustered
+from swarm.affordance.distance import READINGS, choose_imitatee, compared_objects, d_an, d_clustered
 from swarm.affordance.network import AffordanceNetwork, learn_network
 from swarm.affordance.observer import AffordanceObserver
 
@@ -32,28 +36,34 @@ class AffordanceChooser:
     """Eq. 9.31 over the affordance table of `observer` (module docstring)."""
 
     def __init__(self, observer: AffordanceObserver, eta: float = 0.5, threshold: float = float("inf"),
-                 clustered: bool = False, min_objects: int = 1) -> None:
+                 clustered: bool = False, min_objects: int = 1, objects: str = "shared") -> None:
+        if objects not in READINGS:
+            raise ValueError(f"objects must be one of {', '.join(READINGS)}, got {objects!r}")
         self.observer = observer
         self.eta = eta
         self.threshold = threshold
         self.clustered = clustered
         self.min_objects = min_objects
+        self.objects = objects
+        """Which rows a compared pair's networks are learned from (distance.compared_objects)."""
         self._cache: dict[tuple[str, tuple[int, ...]], tuple[bytes, AffordanceNetwork]] = {}
         self.distances: dict[str, float] = {}
         """D_AN (or D^c) of every robot to this one, from the last choice."""
         self.imitatee: str | None = None
         self.choices = 0
 
-    def _network(self, robot: str, objects: Sequence[int] | None) -> tuple[AffordanceNetwork, int]:
+    def _network(self, robot: str, objects: Sequence[int], used: set) -> tuple[AffordanceNetwork, int]:
+        """`robot`'s network on the rows of `objects` (each has a row) and how many there are."""
         table = self.observer.table
         ids, rows = table.rows(robot, objects)
-        key = (robot, tuple(objects) if objects is not None else ())
-        stamp = rows.tobytes() + np.asarray(ids, dtype=np.int64).tobytes()
+        key = (robot, tuple(ids))
+        used.add(key)
+        stamp = rows.tobytes()
         hit = self._cache.get(key)
         if hit is None or hit[0] != stamp:
             net, _ = learn_network(table.affordances, rows)
             self._cache[key] = hit = (stamp, net)
-        return hit[1], table.explored(robot, objects)
+        return hit[1], len(ids)
 
     def clusters(self) -> list[list[int] | None]:
         """The object clusters (§9.7.4) by the properties of the objects seen; [None] (every
@@ -71,16 +81,17 @@ class AffordanceChooser:
         table = self.observer.table
         self.choices += 1
         groups = self.clusters()
-        mine = [self._network(me, g) for g in groups]
         self.distances = {}
-        if sum(n for _, n in mine) == 0:
-            self.imitatee = None
-            return None
-        for robot in table.robots():
+        used: set = set()
+        for robot in table.robots() if table.explored(me) else []:
             if robot == me:
                 continue
-            theirs = [self._network(robot, g) for g in groups]
-            if sum(n for _, n in theirs) < self.min_objects:
+            mine, theirs = [], []
+            for g in groups:
+                ids_me, ids_robot = compared_objects(table, me, robot, self.objects, g)
+                mine.append(self._network(me, ids_me, used))
+                theirs.append(self._network(robot, ids_robot, used))
+            if sum(n for _, n in theirs) < self.min_objects or sum(n for _, n in mine) == 0:
                 continue
             if len(groups) == 1:
                 self.distances[robot] = d_an(mine[0][0], theirs[0][0], self.eta)
@@ -88,8 +99,7 @@ class AffordanceChooser:
                 self.distances[robot] = d_clustered([n for n, _ in mine], [n for n, _ in theirs],
                                                     [k for _, k in mine], [k for _, k in theirs], self.eta)
         self.imitatee = choose_imitatee(me, self.distances, self.threshold)
-        keep = {tuple(g) if g is not None else () for g in groups}
-        for key in [k for k in self._cache if k[1] not in keep]:  # networks of old clusterings
+        for key in [k for k in self._cache if k not in used]:  # networks of rows no longer compared
             del self._cache[key]
         return self.imitatee
 

@@ -20,7 +20,12 @@ class AffordanceConfig:
     clustered: bool = param(False, choices=(False, True))
     """One network per object cluster and the cluster-weighted distance (§9.7.4, Eq. 9.32)."""
     min_objects: int = param(1, lo=0, hi=100_000, integer=True)
-    """Objects a robot must have been seen exploring before it is compared (ours)."""
+    """Objects a robot must have been seen exploring before it is compared (ours; with
+    `objects = "shared"` objects the imitator explored too)."""
+    objects: str = param("shared", choices=("shared", "own"))
+    """Rows a compared pair's networks are learned from (ours, the thesis is silent; beside
+    Eq. 9.29 in swarm/affordance/distance.py): "shared", the objects both robots were seen
+    exploring; "own", all of each robot's rows (the reading before issue 19)."""
     explore_seconds: float = param(0.0, lo=0.0, hi=1e6)
     """A learning robot first runs the exploration behaviours (`controller = "explorer"`) for
     this long, so that every robot has tested and been seen testing the objects' affordances

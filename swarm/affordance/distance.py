@@ -9,6 +9,16 @@
   is the Manhattan distance of the points, summed over the nodes. Comparable nodes (Def. 9.7)
   are the special case of equal parent sets.
 - D_AN (Eq. 9.29) = eta D_struct + (1 - eta) D_param.
+- Which rows the two networks of Eq. 9.29 are learned from, when robot m compares robots a and
+  b from its table T^m (`compared_objects`): the thesis compares AN_a and AN_b "which robot R_1
+  has built for all robots" (§9.7.2) and says no more. Ours, `objects = "shared"` (the
+  default): both networks are learned on the rows of the objects *both* robots were seen
+  exploring (at least one definite result for each; with clustering, those of the cluster), so
+  that D_AN measures how differently the same objects served the two bodies and not which
+  objects each happened to test (issue 19: "compare like with like"); Eq. 9.34's
+  k_l ("the minimal amount of objects ... explored by both robots") reads the data the same way.
+  The other reading, `objects = "own"` (each network from every row of its own robot, what this
+  code did before issue 19), is kept as the option. With no shared object there is no distance.
 - The imitatee (Eq. 9.31): argmin over the other robots of D_AN(AN_i, AN_m); beyond the thesis
   (§10.3) nobody when even the nearest is farther than an absolute threshold.
 - Clustered (§9.7.4, Eq. 9.32–9.34): D^c = sum_l k_l / k D_AN(AN_{a,l}, AN_{b,l}) with
@@ -22,11 +32,16 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
 from swarm.affordance.network import AffordanceNetwork, all_assignments, combination_index
+from swarm.affordance.table import AffordanceTable
+
+READINGS = ("shared", "own")
+"""Rows the networks of a compared pair are learned from (module docstring): the objects both
+robots were seen exploring, or each robot's own."""
 
 
 def d_struct(a: AffordanceNetwork, b: AffordanceNetwork) -> int:
@@ -65,6 +80,21 @@ def d_an(a: AffordanceNetwork, b: AffordanceNetwork, eta: float = 0.5) -> float:
     if not 0.0 <= eta <= 1.0:
         raise ValueError(f"eta must lie in [0, 1], got {eta}")
     return eta * d_struct(a, b) + (1.0 - eta) * d_param(a, b)
+
+
+def compared_objects(table: AffordanceTable, a: str, b: str, objects: str = "shared",
+                     within: Iterable[int] | None = None) -> tuple[list[int], list[int]]:
+    """The objects whose rows go into a's and b's networks when they are compared by D_AN
+    (module docstring): with "shared" the same list twice, those both were seen exploring; with
+    "own" each robot's own. `within` (a cluster's objects) restricts both."""
+    if objects not in READINGS:
+        raise ValueError(f"objects must be one of {', '.join(READINGS)}, got {objects!r}")
+    ids_a, _ = table.rows(a, within)
+    ids_b, _ = table.rows(b, within)
+    if objects == "own":
+        return ids_a, ids_b
+    both = sorted(set(ids_a) & set(ids_b))
+    return both, list(both)
 
 
 def d_clustered(a: Sequence[AffordanceNetwork], b: Sequence[AffordanceNetwork],

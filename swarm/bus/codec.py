@@ -240,10 +240,10 @@ _SCHEMAS: dict[type, tuple[str, int, dict[str, _Kind]]] = {
             "gripper": _Str(GRIPPER_STATES), "lifted": _B})),
         "events": _List(_EVENT),
     }),
-    Command: ("cmd", 1, {
+    Command: ("cmd", 2, {  # 2: `done` (issue 19)
         "tick": _TICK,
         "motor": _Tuple(_Float(-1.0, 1.0), _Float(-1.0, 1.0)),
-        "grip": _B, "lift": _B, "led": _F,
+        "grip": _B, "lift": _B, "led": _F, "done": _B,
     }),
     RobotStatus: ("status", 1, {
         "id": _S, "tick": _TICK, "t": _Float(0.0), "controller": _S, "state": _S,

@@ -88,6 +88,9 @@ def collect(out: Path) -> dict:
                         per_robot[e["robot"]] += 1
                 short = (rec.get("episodes") is not None and
                          min(per_robot.values(), default=0) < rec["episodes"])
+                if rec.get("until_explored"):  # the cap, not the rule, ended it
+                    end = next((e for e in reversed(events) if e.get("kind") == "end"), {})
+                    short = not (end.get("detail") or {}).get("explored")
                 c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
                                   "totals": totals, "per_index": metrics.per_index(eps, bases),
                                   "short": short})
@@ -183,7 +186,8 @@ def build(out: Path) -> dict:
     shares: dict[str, dict[str, list[Estimate]]] = {}
     for cond, c in conds.items():
         runs = c["runs"]
-        per_metric = {key: _est(mean_ci([r["totals"][key] for r in runs]))
+        # .get: a run without bases (§9.7's explorations) has no best base to measure
+        per_metric = {key: _est(mean_ci([r["totals"].get(key, math.nan) for r in runs]))
                       for key, _, _ in SCALARS}
         for b in c["bases"]:
             per_metric[f"share_{b}"] = _est(mean_ci([r["totals"][f"share_{b}"] for r in runs]))
@@ -280,6 +284,8 @@ _FROM_RUNS = {"skill_map": _skill_map, "models": _models}
 def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
               missing_data: list[str]) -> str:
     stop = (f"{rec['sim_seconds']:g} simulated seconds per run" if rec.get("sim_seconds")
+            else f"every explorer has tried every object it can reach (at most "
+                 f"{rec['max_sim_seconds']:g} s)" if rec.get("until_explored")
             else f"{rec['episodes']} deliveries per robot (at most {rec['max_sim_seconds']:g} s)")
     lines = [f"# Experiment {rec['name']}", ""]
     if rec.get("description"):
@@ -303,7 +309,11 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         lines.append(f"| {cond} | {ov or '(none)'} | {len(c['runs'])} | {len(c['failed'])} | "
                      f"{len(c['missing'])} |")
     short = [(cond, r) for cond, c in conds.items() for r in c["runs"] if r.get("short")]
-    if short:
+    if short and rec.get("until_explored"):
+        lines += ["", f"Runs that reached the time cap ({rec['max_sim_seconds']:g} s) before every "
+                  "explorer had tried every object it can reach (in the statistics as they are):", ""]
+        lines += [f"- {cond}, seed {r['seed']}" for cond, r in short]
+    elif short:
         lines += ["", f"Runs that reached the time cap ({rec['max_sim_seconds']:g} s) before "
                   f"every robot had {rec['episodes']} deliveries (in the statistics with the "
                   "episodes they made):", ""]

@@ -96,7 +96,8 @@ def experiment_record(exp: Experiment) -> dict:
         "scenario": str(exp.scenario_path), "seeds": list(exp.seeds),
         "conditions": {c.name: c.overrides for c in exp.conditions},
         "sim_seconds": exp.sim_seconds, "episodes": exp.episodes,
-        "max_sim_seconds": exp.max_sim_seconds, "compare": list(exp.compare or []),
+        "until_explored": exp.until_explored, "max_sim_seconds": exp.max_sim_seconds,
+        "compare": list(exp.compare or []),
         "metrics": list(exp.metrics), "plots": list(exp.plots), "thesis": exp.thesis,
         "max_episode_index": exp.max_episode_index,
     }
@@ -150,6 +151,8 @@ def _up_argv(exp: Experiment, rs: RunSpec, engine: str | None = None) -> list[st
         argv += ["--listen", free_tcp_endpoint()]
     if exp.episodes is not None:
         argv += ["--episodes", str(exp.episodes), "--sim-seconds", str(exp.max_sim_seconds)]
+    elif exp.until_explored:
+        argv += ["--until-explored", "--sim-seconds", str(exp.max_sim_seconds)]
     else:
         argv += ["--sim-seconds", str(exp.sim_seconds)]
     return argv

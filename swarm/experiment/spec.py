@@ -7,6 +7,8 @@ scenario = "../ctf3.toml"          # relative to this file
 seeds = 10                         # a count (seeds 1..N) or a list [3, 5, 8]
 sim_seconds = 600.0                # stop rule: simulated seconds per run ...
 # episodes = 10                    # ... or deliveries per robot (capped by max_sim_seconds)
+# until_explored = true            # ... or every explorer has tried every object it can reach
+#                                  # (§9.7.2; capped by max_sim_seconds)
 # engine = "inproc"                # how each run runs: "inproc" (default; one process, the
 #                                  # fleet's run bit for bit) or "fleet" (real processes, a bus)
 compare = ["best", "nearest"]      # the pair of conditions the report tests (a - b)
@@ -42,8 +44,9 @@ METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "expe
 PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions",
          "imitated", "skill_map", "models")
 """Plots an experiment can ask for."""
-_EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "max_sim_seconds",
-                    "compare", "metrics", "plots", "description", "max_episode_index", "engine"}
+_EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "until_explored",
+                    "max_sim_seconds", "compare", "metrics", "plots", "description",
+                    "max_episode_index", "engine"}
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,7 @@ class Experiment:
     episodes: int | None
     """Stop when every robot has delivered this many times."""
     max_sim_seconds: float
-    """Cap of a run with the `episodes` rule."""
+    """Cap of a run with the `episodes` or the `until_explored` rule."""
     compare: tuple[str, str] | None
     metrics: tuple[str, ...]
     plots: tuple[str, ...]
@@ -79,6 +82,10 @@ class Experiment:
     description: str = ""
     max_episode_index: int | None = None
     """Last episode index shown in plots (default: the last one most seeds reached)."""
+    until_explored: bool = False
+    """Stop when every robot's command says done: each explorer has tried every object it can
+    reach (§9.7.2: "the exploration phase stops after each robot has investigated each object";
+    swarm/robot/explorer.py)."""
     engine: str = "inproc"
     """How a run is executed: "inproc" (one process, the fleet's lockstep run with the same
     events and knowledge: tests/integration/test_inproc.py) or "fleet" (`swarm up`'s processes)."""
@@ -178,9 +185,13 @@ def load(path: str | Path) -> Experiment:
     except FileNotFoundError:
         raise ConfigError(f"{where}: experiment.scenario: file not found: {scen_path}") from None
     sim_seconds, episodes = ex.get("sim_seconds"), ex.get("episodes")
-    if (sim_seconds is None) == (episodes is None):
-        raise ConfigError(f"{where}: give exactly one stop rule: experiment.sim_seconds or "
-                          "experiment.episodes")
+    until_explored = ex.get("until_explored", False)
+    if not isinstance(until_explored, bool):
+        raise ConfigError(f"{where}: experiment.until_explored: expected true or false, got "
+                          f"{until_explored!r}")
+    if (sim_seconds is not None) + (episodes is not None) + until_explored != 1:
+        raise ConfigError(f"{where}: give exactly one stop rule: experiment.sim_seconds, "
+                          "experiment.episodes or experiment.until_explored = true")
     if sim_seconds is not None and not (isinstance(sim_seconds, int | float) and sim_seconds > 0):
         raise ConfigError(f"{where}: experiment.sim_seconds: {sim_seconds!r} is out of range; "
                           "use a positive number")
@@ -233,7 +244,8 @@ def load(path: str | Path) -> Experiment:
         name=ex["name"], path=p.resolve(), scenario_path=scen_path, seeds=_seeds(
             ex.get("seeds", 10), where), conditions=tuple(conditions),
         sim_seconds=float(sim_seconds) if sim_seconds is not None else None,
-        episodes=episodes, max_sim_seconds=float(max_sim), compare=compare,
+        episodes=episodes, until_explored=until_explored, max_sim_seconds=float(max_sim),
+        compare=compare,
         metrics=_names(ex.get("metrics", list(METRICS[:5])), METRICS, "metrics", where),
         plots=_names(ex.get("plots", list(PLOTS[:4])), PLOTS, "plots", where),
         thesis={k: {kk: str(vv) for kk, vv in v.items()} for k, v in thesis.items()},

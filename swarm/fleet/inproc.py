@@ -37,6 +37,9 @@ from swarm.robot import checkpoint
 from swarm.robot.core import Robot
 from swarm.seeding import world_rng
 
+_NONE = Command(tick=-1)
+"""No command yet (not done)."""
+
 ENGINES = ("fleet", "inproc")
 """How a run is executed: a real fleet of processes on a bus, or this module in one process."""
 
@@ -138,23 +141,25 @@ class Lockstep:
 
 
 def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
-        episodes: int | None = None, roundtrip: bool = True,
+        episodes: int | None = None, roundtrip: bool = True, until_explored: bool = False,
         on_tick: Callable[[InprocRun, dict[str, Perception]], bool | None] | None = None,
         on_start: Callable[[Robot], None] | None = None,
         run_dir: Path | None = None, stop: threading.Event | None = None) -> InprocRun:
-    """Run until `sim_seconds` or until every robot has `episodes` deliveries (as the world
-    process' stop rule); `on_start(robot)` for each robot before the first tick,
+    """Run until `sim_seconds`, until every robot has `episodes` deliveries or, with
+    `until_explored`, until every robot's last command says `done` (the world process' stop
+    rules, world/process.py); `on_start(robot)` for each robot before the first tick,
     `on_tick(run, perceptions)` after each robot has answered (True stops). With `run_dir`,
     write the run's files there (see the module's docstring). `stop` set (by a signal handler)
     ends the run after the current tick; its summary then says interrupted."""
-    if sim_seconds is None and episodes is None:
-        raise ValueError("give sim_seconds or episodes")
+    if sim_seconds is None and episodes is None and not until_explored:
+        raise ValueError("give sim_seconds, episodes or until_explored")
     out = InprocRun(robots={})
     files = _Files(Path(run_dir), scenario, seed) if run_dir is not None else None
     ckpt = {rid: checkpoint.path_for(run_dir, rid) for rid in scenario.robot_ids} if files else {}
     truth_every = scenario.world.truth_every
     wall0 = time.monotonic()
     loop: Lockstep | None = None
+    explored = False
     try:
         loop = Lockstep(scenario, seed, roundtrip)
         sim, delivered = loop.sim, loop.delivered
@@ -173,6 +178,10 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
                 break
             if episodes is not None and all(n >= episodes for n in delivered.values()):
                 break
+            if until_explored:
+                explored = all(out.commands.get(r, _NONE).done for r in sim.robot_ids)
+                if explored:
+                    break
             percs = loop.perceive()
             for rid, p in percs.items():
                 robot = out.robots[rid]
@@ -204,7 +213,8 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
             counters = {"ticks": float(sim.tick), "sim_seconds": sim.t, "late": 0.0,
                         "dropped": 0.0, "unknown_cmds": 0.0, "duplicate_cmds": 0.0,
                         "future_cmds": 0.0,
-                        "deliveries": float(sum(delivered.values()))}
+                        "deliveries": float(sum(delivered.values())),
+                        **({"explored": float(explored)} if until_explored else {})}
             if not out.interrupted:  # as the fleet: no `end` when it was stopped
                 end = WorldEvent("end", sim.tick, sim.t, detail=counters)
                 files.event(end)

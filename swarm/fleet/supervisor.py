@@ -190,7 +190,7 @@ class Supervisor:
     def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
                  sim_seconds: float | None = None, wall_seconds: float | None = None,
                  listen: str | None = None, on_update=None, episodes: int | None = None,
-                 secure: bool = False):
+                 secure: bool = False, until_explored: bool = False):
         self.sc = scenario
         self.secure = secure or scenario.bus.security.enabled
         if self.secure and scenario.bus.zenoh_config:
@@ -201,6 +201,8 @@ class Supervisor:
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
         self.episodes = episodes
+        self.until_explored = until_explored
+        """The world's stop rule: every explorer has tried every object it can reach."""
         chosen = listen or (scenario.bus.listen[0] if scenario.bus.listen else None)
         self._auto_listen = chosen is None
         """The endpoint was picked here, so another one may be picked if it is taken."""
@@ -438,6 +440,8 @@ class Supervisor:
             world_args += ["--sim-seconds", str(self.sim_seconds)]
         if self.episodes is not None:
             world_args += ["--episodes", str(self.episodes)]
+        if self.until_explored:
+            world_args.append("--until-explored")
         world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
         own = {r: ["--zenoh-config", str(creds.robots[r])] if creds else [] for r in self.sc.robot_ids}
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,

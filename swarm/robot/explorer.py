@@ -17,6 +17,19 @@ What came out is not the controller's business: its `AffordanceObserver` watches
 robot. A step that cannot be done (the object is lost from view, or the robot is stuck) moves on;
 the machines then decide ⊥ or nothing. After `rounds` passes over every object it has seen the
 robot stands still.
+
+When it is done (§9.7.2: "the exploration phase stops after each robot has investigated each
+object"; `finished`, sent with every command as `Command.done` for the world's stop rule
+`--until-explored`): it has tried every object it can reach `rounds` times. "Can reach" (ours,
+the thesis does not say): every object it has ever seen (its sensor, §7.1) — an object has been
+tried when its sequence ran to the end, however the validity machines judged the steps (T, F
+or ⊥), or when the robot gave up on it: the object went out of view during the sequence, or, seen
+once and out of view when its turn came, the robot turned on the spot `look_ticks` (one and a
+half turns) without seeing it again. Those given up are counted (`given_up`, in the status and
+the knowledge), so a run that ends by the rule says how many objects were out of reach. A robot
+that has seen no object at all after looking around as long is done too (nothing in reach); with
+`rounds` = 0 (a watcher) it is done from the start. Before issue 19 an object seen once and out
+of view later was never tried (the robot stood still).
 """
 
 from __future__ import annotations
@@ -42,6 +55,10 @@ PULL_TICKS = 45
 BACK_TICKS = 15
 APPROACH_TICKS = 150
 """An approach that takes longer than this gives up on the step."""
+LOOK_TURNS = 1.5
+"""Turns on the spot looking for an object seen before, before giving up on it (module docstring)."""
+LOOK_SPEED = 0.6
+"""Turn command while looking around."""
 
 
 class ExplorerController:
@@ -60,6 +77,8 @@ class ExplorerController:
         # slow robots (Tab. 9.2: 0.03 m/s) need longer to push 0.2 m and to pull 0.4 m
         self.push_ticks = max(PUSH_TICKS, math.ceil(0.2 / (0.6 * m.motor_speed) / 0.1))
         self.pull_ticks = max(PULL_TICKS, math.ceil(0.4 / (0.5 * m.motor_speed) / 0.1))
+        self.look_ticks = math.ceil(LOOK_TURNS * math.tau / (LOOK_SPEED * m.turn_speed) / 0.1)
+        """Ticks of looking around for what it has seen before giving up (module docstring)."""
         self.observer = observer if observer is not None else AffordanceObserver(robot.id)
         """Where its tests are recorded (a learning robot's own observer: one table)."""
         self._done: dict[int, int] = {}
@@ -70,24 +89,41 @@ class ExplorerController:
         self._pulled = False
         """Whether the pull of this object's sequence is done (the lift comes after a new grip)."""
         self._blocked = 0
+        self._looked = 0
+        """Ticks it has been looking around for an object to try."""
+        self.given_up: set[int] = set()
+        """Objects it gave up on (module docstring)."""
 
     def state(self) -> str:
         return self._phase
 
+    def finished(self) -> bool:
+        """Whether it has tried every object it can reach `rounds` times (module docstring)."""
+        if self._phase != "choose":
+            return False
+        if self.rounds == 0:
+            return True
+        seen = self.observer.objects
+        if not seen:
+            return self._looked >= self.look_ticks
+        return all(self._done.get(o, 0) >= self.rounds for o in seen)
+
     def status_extra(self) -> dict[str, float]:
-        return {**self.observer.status(), "explored": float(sum(self._done.values()))}
+        return {**self.observer.status(), "explored": float(sum(self._done.values())),
+                "given_up": float(len(self.given_up)), "explore_done": float(self.finished())}
 
     def knowledge(self) -> dict:
         objects = [{"id": o.id, "shape": o.shape, "width": o.width, "height": o.height, "mass": o.mass,
                     "friction": o.friction} for o in self.observer.objects.values()]
         return {"affordances": self.observer.table.to_dict(), "explored": dict(self._done),
-                "objects": sorted(objects, key=lambda o: o["id"])}
+                "objects": sorted(objects, key=lambda o: o["id"]), "given_up": sorted(self.given_up)}
 
     def restore(self, data: dict) -> None:
         """Continue from `knowledge()`: the affordance table, the tests done per object and the
         properties of the objects seen (their last poses were not saved: 0 until seen again)."""
         self.observer.table = AffordanceTable.from_dict(data["affordances"])
         self._done = {int(k): int(v) for k, v in data["explored"].items()}
+        self.given_up = {int(o) for o in data.get("given_up", [])}
         self.observer.objects = {int(o["id"]): SeenObject(
             int(o["id"]), o["shape"], o["width"], o["height"], o["mass"], o["friction"],
             0.0, 0.0, 0.0, 0.0) for o in data.get("objects", [])}
@@ -104,18 +140,31 @@ class ExplorerController:
     def step(self, p: Perception, motivation: MotivationState | None = None) -> Command:
         self.observer.step(p)
         motor = self._act(p)
-        return Command(tick=p.tick, motor=motor, grip=self._grip, lift=self._lift, led=0.0)
+        return Command(tick=p.tick, motor=motor, grip=self._grip, lift=self._lift, led=0.0,
+                       done=self.finished())
 
     def _act(self, p: Perception) -> tuple[float, float]:
         self._timer -= 1
         if self._phase == "choose":
             todo = [o for o in p.objects if self._done.get(o.id, 0) < self.rounds]
             if not todo:
-                return (0.0, 0.0 if self._done else 0.6)  # nothing seen yet: look around
+                if self.finished():
+                    return (0.0, 0.0)
+                # nothing seen yet, or what is left is out of view: look around, then give up
+                self._looked += 1
+                if self._looked >= self.look_ticks:
+                    for o in self.observer.objects:
+                        if self._done.get(o, 0) < self.rounds:
+                            self._done[o] = self.rounds
+                            self.given_up.add(o)
+                    return (0.0, 0.0)
+                return (0.0, LOOK_SPEED)
+            self._looked = 0
             self._target = min(todo, key=lambda o: math.hypot(o.x, o.y)).id
             self._to("approach_push", APPROACH_TICKS)
         o = self._object(p)
         if o is None and self._phase not in ("lift", "lower", "pull", "release", "leave", "back"):
+            self.given_up.add(self._target)  # lost from view: given up (module docstring)
             self._finish()
             return (0.0, 0.0)
         if self._phase == "approach_push":

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -106,7 +107,8 @@ class LearningController:
             self.affordances = AffordanceObserver(robot.id)
             c = robot.affordance
             threshold = float("inf") if c.threshold is None else c.threshold
-            self.chooser = AffordanceChooser(self.affordances, c.eta, threshold, c.clustered, c.min_objects)
+            self.chooser = AffordanceChooser(self.affordances, c.eta, threshold, c.clustered, c.min_objects,
+                                             c.objects)
         elif self.imitator is not None and robot.demonstrator == "random":
             self.chooser = RandomChooser(robot.id, np.random.default_rng(int(rng.integers(2**63))))
         if self.chooser is not None:
@@ -173,7 +175,8 @@ class LearningController:
         if self.phase == "affordances":
             if p.t < self.explore_until:
                 self._state = f"affordances:{self.explorer.state()}"
-                return self.explorer.step(p)
+                # its task is still ahead: never `done` for the world's --until-explored rule
+                return replace(self.explorer.step(p), done=False)
             self.explorer = None  # the task begins; the next skill opens the gripper as it needs
             self.phase = "skills"
             self._next_phase()

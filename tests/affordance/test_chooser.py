@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from swarm.affordance.chooser import AffordanceChooser, RandomChooser
 from swarm.affordance.observer import AffordanceObserver
@@ -44,12 +45,43 @@ def test_a_network_is_learned_again_only_when_its_rows_changed():
     chooser = AffordanceChooser(obs)
     chooser.update()
     first = {k: v[1] for k, v in chooser._cache.items()}
+    key_a, key_me = ("a", tuple(range(12))), ("me", tuple(range(12)))
+    assert set(first) == {key_a, key_me}
     chooser.update()
     assert all(chooser._cache[k][1] is first[k] for k in first)
-    obs.table.record("a", 99, "pushable", False)
+    obs.table.record("a", 99, "pushable", False)  # an object me never explored: not compared
     chooser.update()
-    assert chooser._cache[("a", ())][1] is not first[("a", ())]
-    assert chooser._cache[("me", ())][1] is first[("me", ())]
+    assert chooser._cache[key_a][1] is first[key_a]
+    obs.table.record("a", 3, "liftable", True)
+    chooser.update()
+    assert chooser._cache[key_a][1] is not first[key_a]
+    assert chooser._cache[key_me][1] is first[key_me]
+
+
+def _like_explored_more() -> AffordanceObserver:
+    """me and like are built alike and were seen on the same eight small objects; like also on
+    twelve big ones that offer it nothing; unlike pushes none of the small ones."""
+    obs = AffordanceObserver("me")
+    small = lambda o: (o % 2 == 0, o % 2 == 0, 1, o % 2 == 0)  # noqa: E731
+    _fill(obs, "me", small, n=8)
+    _fill(obs, "like", small, n=8)
+    _fill(obs, "unlike", lambda o: (o % 2 == 0, o % 2 == 0, 0, o % 2 == 0), n=8)
+    for o in range(8, 20):
+        for a in NAMES:
+            obs.table.record("like", o, a, False)
+    return obs
+
+
+def test_the_distance_is_taken_on_the_objects_both_were_seen_exploring():
+    obs = _like_explored_more()
+    shared = AffordanceChooser(obs)
+    assert shared(["like", "unlike"]) == ["like"]
+    assert shared.distances["like"] == pytest.approx(0.0)
+    # the other reading, each network from all of its robot's rows: like's big objects count
+    own = AffordanceChooser(obs, objects="own")
+    assert own(["like", "unlike"]) == ["unlike"]
+    with pytest.raises(ValueError, match="objects must be one of"):
+        AffordanceChooser(obs, objects="all")
 
 
 def test_without_data_of_its_own_nobody_is_chosen_and_clusters_split_the_objects():

@@ -7,6 +7,7 @@ import pytest
 
 from swarm.affordance.distance import (
     choose_imitatee,
+    compared_objects,
     d_an,
     d_clustered,
     d_param,
@@ -15,6 +16,7 @@ from swarm.affordance.distance import (
     extended_point,
 )
 from swarm.affordance.network import AffordanceNetwork
+from swarm.affordance.table import AffordanceTable
 
 L = ("L1", "L2", "L3", "L4")
 
@@ -105,3 +107,19 @@ def test_the_cluster_weighted_distance_of_eq_9_32():
     assert np.isnan(d_clustered([base, base], [one, two], [4, 0], [0, 1], eta=1.0))
     with pytest.raises(ValueError, match="one network and one size"):
         d_clustered([base], [base, base], [1], [1])
+
+
+def test_a_pair_is_compared_on_the_objects_both_were_seen_exploring_unless_told_own():
+    """a has rows of objects 0-3, b of 2-5; a ⊥ alone makes no row (b on object 9)."""
+    t = AffordanceTable()
+    for o in range(4):
+        t.record("a", o, "pushable", True)
+    for o in range(2, 6):
+        t.record("b", o, "seizable", False)
+    t.record("b", 9, "liftable", None)
+    assert compared_objects(t, "a", "b") == ([2, 3], [2, 3])
+    assert compared_objects(t, "a", "b", "own") == ([0, 1, 2, 3], [2, 3, 4, 5])
+    assert compared_objects(t, "a", "b", within=[0, 1, 3, 5]) == ([3], [3])
+    assert compared_objects(t, "a", "nobody") == ([], [])
+    with pytest.raises(ValueError, match="objects must be one of shared, own"):
+        compared_objects(t, "a", "b", "both")

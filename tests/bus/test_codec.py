@@ -35,6 +35,7 @@ def perception() -> Perception:
 MESSAGES = [
     perception(),
     Command(tick=7, motor=(0.5, -1.0), grip=True, lift=False, led=0.3),
+    Command(tick=8, done=True),
     RobotStatus("r1", 7, 0.7, "scripted", "carry", 2, 0.3, dropped=1, extra={"regions": 4.0}),
     WorldEvent("delivered", 9, 0.9, "r1", 3, "red", wall=1.7e9, detail={"x": 1.0}),
     Truth(3, 0.3, robots=(TruthRobot("r1", 1, 2, 0.5, 0.1),), objects=(TruthObject(0, 1, 2, 0),)),
@@ -49,8 +50,8 @@ def test_round_trip(msg):
 
 
 def raw_cmd(**changes) -> bytes:
-    data = {"type": "cmd", "v": 1, "tick": 1, "motor": [0.1, 0.2], "grip": False, "lift": False,
-            "led": 0.0}
+    data = {"type": "cmd", "v": 2, "tick": 1, "motor": [0.1, 0.2], "grip": False, "lift": False,
+            "led": 0.0, "done": False}
     data.update(changes)
     return msgpack.packb({k: v for k, v in data.items() if v is not ...})
 
@@ -59,7 +60,9 @@ def raw_cmd(**changes) -> bytes:
     (b"\xc1garbage", "msgpack"),
     (msgpack.packb([1, 2, 3]), "not a map"),
     (raw_cmd(type="status"), "expected 'cmd'"),
-    (raw_cmd(v=2), "schema version"),
+    (raw_cmd(v=1), "schema version"),
+    (raw_cmd(done=...), "missing field 'done'"),
+    (raw_cmd(done=0), "cmd.done: expected a boolean"),
     (raw_cmd(tick=...), "missing field 'tick'"),
     (raw_cmd(tick="1"), "cmd.tick: expected an integer"),
     (raw_cmd(tick=-1), "cmd.tick"),

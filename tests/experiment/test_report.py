@@ -89,3 +89,26 @@ def test_imitation_experiment_reports_imported_interactions(tmp_path):
     assert got["mean"] == pytest.approx(31.5) and got["n"] == 2
     md = (out / "report.md").read_text()
     assert "interactions imported by imitation" in md and "plots/imitated.png" in md
+
+
+def test_an_exploration_that_hit_the_cap_is_named(tmp_path):
+    exp = spec.load(ROOT / "configs/experiments/ch9_selection.toml").with_seeds(2)
+    out = tmp_path / "out"
+    runner.prepare(exp, out)
+    for seed, explored, t in ((1, 1.0, 370.2), (2, 0.0, exp.max_sim_seconds)):
+        rd = runner.run_path(out, "explore", seed)
+        rd.mkdir(parents=True)
+        evs = [{"kind": "start", "tick": 0, "t": 0.0, "robot": "", "object": -1, "base": "", "detail": {},
+                "wall": 1.0},
+               {"kind": "end", "tick": int(t * 10), "t": t, "robot": "", "object": -1, "base": "",
+                "detail": {"explored": explored}, "wall": 2.0}]
+        (rd / "events.jsonl").write_text("".join(json.dumps(e) + "\n" for e in evs))
+        (rd / "summary.json").write_text(json.dumps({
+            "completed": True, "sim_seconds": t, "wall_seconds": 1.0, "rtf": t,
+            "late_commands": {"total": 0}, "restarts": {r: 0 for r in ("r1", "r2", "r3")},
+            "deliveries": {"per_robot": {r: 0 for r in ("r1", "r2", "r3")}}}))
+    report.build(out)
+    md = (out / "report.md").read_text()
+    assert "stop rule: every explorer has tried every object it can reach (at most 1800 s)" in md
+    assert "before every explorer had tried every object it can reach" in md
+    assert "- explore, seed 2" in md and "- explore, seed 1" not in md

@@ -9,7 +9,15 @@ import pytest
 
 from swarm.affordance.table import AFFORDANCES, AffordanceTable
 from swarm.errors import SwarmError
-from swarm.experiment.robustness import experiment, failure_rate, failures, replay, report
+from swarm.experiment.robustness import (
+    distances,
+    experiment,
+    failure_rate,
+    failures,
+    per_run,
+    replay,
+    report,
+)
 
 
 def _table() -> AffordanceTable:
@@ -55,5 +63,54 @@ def test_the_experiment_reads_run_directories_and_relates_to_the_first_episode(t
     assert all(e.n >= 1 for e in result["summary"]["random"])
     first = [r[0] for r in result["curves"]["random"]]
     assert result["absolute"]["random"][0].mean == pytest.approx(sum(first) / len(first))
+    # one value per exploration run, not per replay
+    assert all(e.n == 2 for e in result["absolute"]["random"])
+    assert [len(c) for c in result["per_run"]["random"]] == [10, 10]
     md, _ = report(result)
     assert "The failure rates themselves" in md
+    assert "over 2 independent exploration runs (each run's value: the mean of its 3 replays)" in md
+
+
+def test_a_pair_is_compared_on_the_objects_both_were_seen_exploring():
+    """me explored eight small objects and twelve big ones that offer it nothing; like, built as
+    me, was seen only on the small ones; unlike on all, but it pushes none of the small."""
+    small = [[o % 2 == 0, o % 2 == 0, True, o % 2 == 0] for o in range(8)]
+    own = np.array(small + [[0] * 4] * 12, dtype=float)
+    like = own.copy()
+    like[8:] = np.nan
+    unlike = own.copy()
+    unlike[:8, 2] = 0
+    groups = [list(range(20))]
+    shared = distances(own, {"like": like, "unlike": unlike}, groups)
+    assert shared["like"] == pytest.approx(0.0) and shared["unlike"] > 0.5
+    mine = distances(own, {"like": like, "unlike": unlike}, groups, objects="own")
+    assert mine["like"] > mine["unlike"], "each from its own rows, like's missing big objects count"
+    # nothing revealed of me's own yet: no distance
+    assert distances(np.full_like(own, np.nan), {"like": like}, groups) == {}
+    with pytest.raises(SwarmError, match="objects must be one of"):
+        replay(_table(), "me", objects="all")
+
+
+def test_an_episode_with_no_success_to_fail_at_counts_as_no_failure_and_is_reported(tmp_path):
+    t = _table()
+    for o in range(9):
+        for a in AFFORDANCES:
+            t.record("useless", o, a, False)
+    rates = replay(t, "me", 20, 0.0, np.random.default_rng(1), random_choice=True)
+    assert any(np.isnan(r) for r in rates), "useless, drawn at random, has nothing to imitate"
+    curve, empty = per_run([rates, [0.5] * 20])
+    assert empty == sum(np.isnan(rates)) and not np.isnan(curve).any()
+    k = int(np.flatnonzero(np.isnan(rates))[0])
+    assert curve[k] == pytest.approx(0.25), "counted as 0 beside the other replay's 0.5"
+    dropped, _ = per_run([rates, [0.5] * 20], "drop")
+    assert dropped[k] == pytest.approx(0.5)
+    assert np.isnan(per_run([[np.nan], [np.nan]], "drop")[0][0])
+    with pytest.raises(SwarmError, match="'zero' or 'drop'"):
+        per_run([rates], "skip")
+    kdir = tmp_path / "seed-1" / "knowledge"
+    kdir.mkdir(parents=True)
+    (kdir / "me.json").write_text(json.dumps({"robot": "me", "controller": {"affordances": t.to_dict()}}))
+    result = experiment([tmp_path / "seed-1"], "me", episodes=20, fractions=(0.0,), repeats=2)
+    n, total = result["empty"]["random"]
+    assert 0 < n < total == 2 * 20
+    assert f"| random | {n} | {total} |" in report(result)[0]

@@ -37,6 +37,8 @@ def test_overrides_reach_every_list_entry_and_nested_tables(tmp_path):
     ("sim_seconds = 5\n", "at least one [conditions.NAME]"),
     ('[conditions.a]\n"robots.*.target_base" = "best"\n', "exactly one stop rule"),
     ('sim_seconds = 5\nepisodes = 3\n[conditions.a]\nx = 1\n', "exactly one stop rule"),
+    ('sim_seconds = 5\nuntil_explored = true\n[conditions.a]\nx = 1\n', "exactly one stop rule"),
+    ('until_explored = "yes"\n[conditions.a]\nx = 1\n', "experiment.until_explored: expected true or false"),
     ('sim_seconds = 5\n[conditions.a]\n"robots.*.target_base" = "pink"\n',
      "conditions.a: robots.r1.target_base: 'pink' is not allowed"),
     ('sim_seconds = 5\n[conditions.a]\n"robots.*.wheels" = 3\n',
@@ -59,3 +61,15 @@ def test_bad_experiments_name_the_problem(tmp_path, body, message):
 def test_with_seeds():
     e = spec.load(ROOT / "configs/experiments/ctf3-nearest-vs-best.toml").with_seeds(3)
     assert e.seeds == (1, 2, 3)
+
+
+def test_the_chapter_9_explorations_stop_when_every_robot_has_tried_every_object():
+    from swarm.experiment.runner import RunSpec, _up_argv
+
+    for name in ("ch9_selection", "ch9_robustness", "ch9_clustering"):
+        e = spec.load(ROOT / f"configs/experiments/{name}.toml")
+        assert e.until_explored and e.sim_seconds is None and e.episodes is None, name
+        argv = _up_argv(e, RunSpec("explore", 1, Path("r"), Path("s.toml")))
+        assert argv[-3:] == ["--until-explored", "--sim-seconds", f"{e.max_sim_seconds}"], name
+    assert len(spec.load(ROOT / "configs/experiments/ch9_robustness.toml").seeds) >= 10
+    assert len(spec.load(ROOT / "configs/experiments/ch9_clustering.toml").seeds) >= 10

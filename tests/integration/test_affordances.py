@@ -50,3 +50,37 @@ def test_morphology_decides_the_affordances_and_failed_preconditions_are_unknown
     watcher = _table(rd, "watcher")
     assert _row(watcher, "able", 3) == able, "the watcher sees what able found out"
     assert "watcher" not in watcher["rows"], "a watcher that explores nothing has no row of its own"
+
+
+def _end(run_dir) -> dict:
+    return [json.loads(line) for line in (run_dir / "events.jsonl").read_text().splitlines()][-1]
+
+
+def test_exploration_ends_when_every_robot_has_tried_every_object_it_can_reach(tmp_path):
+    """§9.7.2: "the exploration phase stops after each robot has investigated each object": with
+    --until-explored both engines end on the same tick, once every explorer has run its sequence
+    on every object it saw (the watcher explores nothing: done from the start), well before the
+    cap; a cap shorter than that ends the run first, and says so."""
+    ends = {}
+    for engine in ("fleet", "inproc"):
+        rd = tmp_path / engine
+        more = ("--engine", "inproc") if engine == "inproc" else ("--quiet",)
+        r = swarm("up", str(CONFIGS / "affordances.toml"), "--until-explored", "--sim-seconds", "300",
+                  "--run-dir", str(rd), *more)
+        assert r.returncode == 0, r.stdout + r.stderr
+        end = _end(rd)
+        assert end["kind"] == "end" and end["detail"]["explored"] == 1.0, end
+        assert end["t"] < 100.0, "it ends by the rule, not at the cap"
+        ends[engine] = end["tick"]
+        for robot in ("weak", "narrow", "loose", "able"):
+            k = json.loads((rd / "knowledge" / f"{robot}.json").read_text())["controller"]
+            seen = {o["id"] for o in k["objects"]}
+            assert seen and {int(o) for o, n in k["explored"].items() if n >= 1} == seen, robot
+            assert robot in k["affordances"]["rows"], robot
+    assert ends["fleet"] == ends["inproc"]
+    capped = tmp_path / "capped"
+    r = swarm("up", str(CONFIGS / "affordances.toml"), "--until-explored", "--sim-seconds", "10",
+              "--run-dir", str(capped), "--engine", "inproc")
+    assert r.returncode == 0, r.stdout + r.stderr
+    end = _end(capped)
+    assert end["detail"]["explored"] == 0.0 and end["tick"] == 100

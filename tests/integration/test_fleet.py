@@ -125,7 +125,7 @@ def test_malformed_payloads_are_counted_and_change_nothing(clean_run, tmp_path, 
     proc = swarm_bg("up", CTF1, "--seed", "3", "--wall-seconds", "10", "--run-dir", str(tmp_path),
                     "--listen", endpoint, "--quiet")
     bad = [b"\xc1", b"not msgpack at all",
-           bytes.fromhex("82a474797065a3636d64a17602"),  # {"type": "cmd", "v": 2}
+           bytes.fromhex("82a474797065a3636d64a17603"),  # {"type": "cmd", "v": 3}: no such version
            bytes.fromhex("81a474797065c0")]  # {"type": nil}
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
