@@ -100,6 +100,10 @@ class LearningController:
         self.on_interaction: Callable[[dict], None] | None = None
         """Called after each recorded interaction with what the strategy saw and chose (for
         `swarm debug`; None in a normal run)."""
+        # one fixed child stream per component (Generator.spawn draws nothing from `rng`), so
+        # that turning the random chooser or an exploration phase on does not shift the
+        # strategy's stream
+        chooser_rng, explorer_rng = rng.spawn(2)
         self.imitator = make_imitator(scenario, robot, self.observation) if robot.imitation else None
         self.affordances: AffordanceObserver | None = None
         self.chooser: AffordanceChooser | RandomChooser | None = None
@@ -110,14 +114,13 @@ class LearningController:
             self.chooser = AffordanceChooser(self.affordances, c.eta, threshold, c.clustered, c.min_objects,
                                              c.objects)
         elif self.imitator is not None and robot.demonstrator == "random":
-            self.chooser = RandomChooser(robot.id, np.random.default_rng(int(rng.integers(2**63))))
+            self.chooser = RandomChooser(robot.id, chooser_rng)
         if self.chooser is not None:
             self.imitator.choose = self.chooser
         self.explore_until = robot.affordance.explore_seconds
         self.explorer: ExplorerController | None = None
         if self.explore_until > 0 and not passive:
-            own = np.random.default_rng(int(rng.integers(2**63)))
-            self.explorer = ExplorerController(scenario, robot, own, rounds=robot.explore_rounds,
+            self.explorer = ExplorerController(scenario, robot, explorer_rng, rounds=robot.explore_rounds,
                                                observer=self.affordances)
         self.phase = PHASES[0]
         self._next_phase()

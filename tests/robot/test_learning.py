@@ -95,3 +95,15 @@ def test_an_affordance_exploration_phase_comes_before_the_task():
 def test_no_exploration_phase_by_default():
     c = LearningController(SC, SC.robots[0], np.random.default_rng(0))
     assert c.explorer is None
+
+
+def test_the_random_chooser_and_an_exploration_phase_do_not_shift_the_strategys_stream():
+    # one fixed child stream per component: the strategy's draws are the same whichever is on
+    draws = []
+    for extra in ({}, {"imitation": True, "demonstrator": "random"},
+                  {"affordance": {"explore_seconds": 30.0}}):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", **extra}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(7))
+        draws.append(c.rng.integers(1 << 30, size=4).tolist())
+    assert draws[0] == draws[1] == draws[2]
