@@ -700,9 +700,14 @@ def status(
     wait: Annotated[float, typer.Option(help="Seconds to listen for robot status.")] = 1.5,
     connect_timeout: ConnectTimeoutOpt = 2.0,
     zenoh_config: ZenohCfgOpt = None,
+    knowledge: Annotated[str | None, typer.Option(
+        help="Ask this robot for its knowledge (its last checkpoint) and print a summary.")] = None,
+    json_file: Annotated[Path | None, typer.Option(
+        "--json", help="With --knowledge: write the whole checkpoint here.")] = None,
 ) -> None:
-    """List the live processes of a fleet (liveliness tokens) and each robot's last status
-    (secure mode: --fleet NAME --zenoh-config RUN_DIR/secrets/monitor.json5)."""
+    """List the live processes of a fleet (liveliness tokens) and each robot's last status, or
+    (--knowledge ID) what a robot has learned so far (secure mode: --fleet NAME --zenoh-config
+    RUN_DIR/secrets/monitor.json5)."""
     from rich.console import Console
 
     from swarm.bus.keys import Keys
@@ -711,11 +716,16 @@ def status(
     from swarm.fleet.table import status_table
     from swarm.protocol import RobotStatus
 
+    if json_file is not None and knowledge is None:
+        raise _fail("--json needs --knowledge ID")
     spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
                        config_file=str(zenoh_config) if zenoh_config else None)
     console = Console()
     with Node(spec, fleet or "default") as node:
         fleets = [fleet] if fleet else node.fleets()
+        if knowledge is not None:
+            _print_knowledge(node, fleets, knowledge, wait, json_file, console)
+            return
         shown = 0
         for name in fleets:
             node.keys = Keys(name)
@@ -736,6 +746,41 @@ def status(
     if not shown:
         where = f"fleet {fleet!r}" if fleet else "any fleet"
         raise _fail(f"no live process in {where} at {connect}", 1)
+
+
+def _print_knowledge(node, fleets: list[str], robot_id: str, wait: float, json_file: Path | None,
+                     console) -> None:
+    """`swarm status --knowledge ID`: the robot's last checkpoint, asked for on the bus."""
+    from swarm.bus.keys import Keys
+    from swarm.robot import checkpoint
+
+    for name in fleets:
+        node.keys = Keys(name)
+        replies = node.query(node.keys.knowledge(robot_id), timeout=max(wait, 0.5))
+        if not replies:
+            continue
+        data = checkpoint.parse(replies[0][1], robot_id, f"from robot {robot_id}")
+        if json_file is not None:
+            json_file.write_bytes(replies[0][1])
+        s = checkpoint.summary(data)
+        console.print(f"robot {robot_id} (fleet {name}): knowledge at t = {s['t']:.1f} s "
+                      f"(tick {s['tick']}): {', '.join(s['controller']) or 'nothing learned'}")
+        for i, st in enumerate(s.get("strategies", [])):
+            console.print(f"  strategy {i}: {st['regions']} regions, {st['experience']} interactions, "
+                          f"{st['episodes']} episodes, {st['splits']} splits, {st['merges']} merges")
+        if "imitation" in s:
+            c = s["imitation"]
+            console.print(f"  imitation: {c.get('imported_episodes', 0)} episodes imported "
+                          f"({c.get('imported_interactions', 0)} interactions) from "
+                          f"{c.get('per_demonstrator', {})}")
+        if "affordance_rows" in s:
+            console.print(f"  affordance table: rows per robot {s['affordance_rows']}")
+        if s.get("imitatee") is not None:
+            console.print(f"  imitates {s['imitatee']}")
+        return
+    where = ", ".join(fleets) or "no fleet found"
+    raise _fail(f"robot {robot_id!r} did not answer ({where}): not running, no checkpoint yet "
+                "(every checkpoint_period simulated seconds), or not allowed to ask", 1)
 
 
 # ----------------------------------------------------------------------- experiment

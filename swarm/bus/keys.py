@@ -31,7 +31,11 @@ class Keys:
         return f"{self.root}/robot/{robot_id}/status"
 
     def knowledge(self, robot_id: str) -> str:
+        """A robot's knowledge queryable (its last checkpoint; supervisor and monitors ask)."""
         return f"{self.root}/robot/{robot_id}/knowledge"
+
+    def all_knowledge(self) -> str:
+        return f"{self.root}/robot/*/knowledge"
 
     def recognition(self, robot_id: str) -> str:
         """An imitating robot's newest recognition of a demonstrator (robot → monitors)."""

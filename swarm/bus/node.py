@@ -116,6 +116,31 @@ class Node:
         self.subscribe(key_expr, msg_type, lambda k, m: q.put((k, m)))
         return q
 
+    # -------------------------------------------------------------------- queries
+
+    def serve(self, key: str, answer: Callable[[], bytes | None]) -> None:
+        """Answer every query on `key` with `answer()`'s bytes, on a Zenoh thread (no reply
+        while it returns None)."""
+
+        def on_query(query: zenoh.Query) -> None:
+            try:
+                payload = answer()
+                if payload is not None:
+                    query.reply(key, payload)
+            except Exception:
+                self.handler_errors += 1
+                log.exception("queryable %s failed", key)
+
+        self._held.append(self.session.declare_queryable(key, on_query))
+
+    def query(self, key_expr: str, timeout: float = 2.0) -> list[tuple[str, bytes]]:
+        """(key, payload) of every reply to a query on `key_expr` within `timeout` seconds."""
+        out = []
+        for reply in self.session.get(key_expr, timeout=timeout):
+            if reply.ok is not None:
+                out.append((str(reply.ok.key_expr), reply.ok.payload.to_bytes()))
+        return out
+
     # ----------------------------------------------------------------- liveliness
 
     def declare_alive(self, role: str, ident: str) -> None:

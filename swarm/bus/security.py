@@ -7,8 +7,9 @@ per identity. Every process opens its session with its own file (`--zenoh-config
 authenticates each session (Zenoh's user/password authentication, `transport/auth/usrpwd`) and
 applies an access-control list (`access_control`) whose default is deny:
 
-- robot R may publish only robot/R/cmd, robot/R/status and robot/R/knowledge, declare only its
-  liveliness token alive/robot/R, and subscribe only to robot/R/perception;
+- robot R may publish only robot/R/cmd and robot/R/status, declare only its liveliness token
+  alive/robot/R, and subscribe only to robot/R/perception; it answers queries on
+  robot/R/knowledge (its queryable), which only the supervisor and monitors may send;
 - the world publishes every perception, world/events and world/truth and its token, reads every
   command and watches liveliness;
 - robot R may also publish robot/R/recognition (its newest recognition, for the view);
@@ -79,6 +80,9 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
         _rule("control-sub-data", pub, control_in, ("egress",)),
         _rule("control-token", ["liveliness_token"], [k.alive("supervisor", "*"), k.alive("monitor", "*")],
               ("ingress",)),
+        # asking robots for their knowledge: the query goes in, the replies come out
+        _rule("control-query", ["query"], [k.all_knowledge()], ("ingress",)),
+        _rule("control-query-reply", ["reply"], [k.all_knowledge()], ("egress",)),
         _rule("supervisor-pub", pub, [k.supervisor_events()], ("ingress",)),
         _rule("supervisor-pub-matching", sub, [k.supervisor_events()], ("egress",)),
         # watching liveliness: subscribe and query (ingress), tokens and replies (egress)
@@ -90,11 +94,12 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
     world_rules = ["world-pub", "world-pub-matching", "world-token", "world-sub", "world-sub-data",
                    "watch-in", "watch-out"]
     policies = [{"rules": world_rules, "subjects": ["world"]},
-                {"rules": ["control-sub", "control-sub-data", "control-token", "watch-in", "watch-out"],
+                {"rules": ["control-sub", "control-sub-data", "control-token", "watch-in", "watch-out",
+                           "control-query", "control-query-reply"],
                  "subjects": ["supervisor", "monitor"]},
                 {"rules": ["supervisor-pub", "supervisor-pub-matching"], "subjects": ["supervisor"]}]
     for r in robot_ids:
-        out = [k.cmd(r), k.status(r), k.knowledge(r), k.recognition(r)]
+        out = [k.cmd(r), k.status(r), k.recognition(r)]
         rules.append(_rule(f"robot-{r}-pub", pub, out, ("ingress",)))
         # the world's and the supervisor's subscriptions are wildcards (robot/*/cmd): ACL matching
         # is by inclusion, so the robot may learn of those declarations (not of their data)
@@ -103,7 +108,13 @@ def access_control(fleet: str, robot_ids: list[str]) -> dict:
         rules.append(_rule(f"robot-{r}-live", ["liveliness_token"], [k.alive("robot", r)], ("ingress",)))
         rules.append(_rule(f"robot-{r}-sub", sub, [k.perception(r)], ("ingress",)))
         rules.append(_rule(f"robot-{r}-sub-data", pub, [k.perception(r)], ("egress",)))
-        names = [f"robot-{r}-{x}" for x in ("pub", "pub-matching", "live", "sub", "sub-data")]
+        # its knowledge queryable: declared and answered (ingress), the queries delivered (egress)
+        rules.append(_rule(f"robot-{r}-serve", ["declare_queryable", "reply"], [k.knowledge(r)],
+                           ("ingress",)))
+        rules.append(_rule(f"robot-{r}-serve-query", ["query"], [k.knowledge(r), k.all_knowledge()],
+                           ("egress",)))
+        names = [f"robot-{r}-{x}" for x in ("pub", "pub-matching", "live", "sub", "sub-data", "serve",
+                                              "serve-query")]
         subjects.append({"id": f"robot-{r}", "usernames": [user_of(r)]})
         policies.append({"rules": names, "subjects": [f"robot-{r}"]})
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,

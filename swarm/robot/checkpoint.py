@@ -116,17 +116,22 @@ def encode(data: dict[str, Any]) -> bytes:
     return body[:-1] + (b',' if len(body) > 2 else b'') + b'"checksum":"' + digest.encode() + b'"}'
 
 
-def save(path: Path, robot_id: str, tick: int, t: float, controller: dict[str, Any] | None,
-         motivation: dict[str, Any]) -> None:
-    """Write the checkpoint atomically, keeping the one it replaces as `<id>.json.prev`."""
+def encode_checkpoint(robot_id: str, tick: int, t: float, controller: dict[str, Any] | None,
+                      motivation: dict[str, Any]) -> bytes:
+    """A checkpoint's bytes (what `save` writes and the robot's knowledge queryable answers);
+    CheckpointWriteError when the knowledge is not plain JSON."""
     data = {"format": FORMAT, "version": VERSION, "robot": robot_id, "tick": tick, "t": t,
             "controller": controller, "motivation": motivation}
-    tmp = path.with_name(path.name + ".tmp")
     try:
-        raw = encode(data)
+        return encode(data)
     except (ValueError, TypeError) as e:
-        raise CheckpointWriteError(f"cannot write checkpoint {path}: the knowledge is not plain JSON ({e})") \
-            from None
+        raise CheckpointWriteError(f"cannot write checkpoint of {robot_id}: the knowledge is not "
+                                   f"plain JSON ({e})") from None
+
+
+def write(path: Path, raw: bytes) -> None:
+    """Write checkpoint bytes atomically, keeping the file they replace as `<id>.json.prev`."""
+    tmp = path.with_name(path.name + ".tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, "wb") as f:
@@ -142,6 +147,22 @@ def save(path: Path, robot_id: str, tick: int, t: float, controller: dict[str, A
         raise CheckpointWriteError(f"cannot write checkpoint {path}: {e}") from None
 
 
+def save(path: Path, robot_id: str, tick: int, t: float, controller: dict[str, Any] | None,
+         motivation: dict[str, Any]) -> None:
+    """Write the checkpoint atomically, keeping the one it replaces as `<id>.json.prev`."""
+    write(path, encode_checkpoint(robot_id, tick, t, controller, motivation))
+
+
+def parse(raw: bytes, robot_id: str, where: str = "the reply") -> dict[str, Any]:
+    """A checkpoint's data from its bytes, checked as `load` checks a file (format, version,
+    robot, checksum); CheckpointError otherwise."""
+    try:
+        data = orjson.loads(raw)
+    except orjson.JSONDecodeError as e:
+        raise CheckpointError(f"cannot read checkpoint {where}: {e}") from None
+    return _check(data, robot_id, where)
+
+
 def _read(path: Path, robot_id: str) -> dict[str, Any]:
     try:
         data = orjson.loads(Path(path).read_bytes())
@@ -149,6 +170,10 @@ def _read(path: Path, robot_id: str) -> dict[str, Any]:
         raise
     except (OSError, orjson.JSONDecodeError) as e:
         raise CheckpointError(f"cannot read checkpoint {path}: {e}") from None
+    return _check(data, robot_id, path)
+
+
+def _check(data: Any, robot_id: str, path: Path | str) -> dict[str, Any]:
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a robot knowledge checkpoint")
     if data.get("version") not in READS:
@@ -182,16 +207,50 @@ def load(path: Path, robot_id: str) -> Loaded | None:
     return Loaded(data, previous(path), newest_error or f"{path} is missing")
 
 
-def save_knowledge(robot: Robot, path: Path | None) -> None:
-    """Write the robot's checkpoint (after its last step) to `path`; a failed write is logged
-    and counted in the robot's status, the previous checkpoint is kept."""
+def save_knowledge(robot: Robot, path: Path | None) -> bytes | None:
+    """Encode the robot's checkpoint (after its last step) and write it to `path` (if any);
+    returns the bytes, None before the first perception or when the knowledge could not be
+    encoded. A failed write is logged and counted in the robot's status, the previous checkpoint
+    is kept."""
     p = robot.last_perception
-    if path is None or p is None:
-        return
+    if p is None:
+        return None
     k = robot.knowledge()
     try:
-        save(path, robot.id, p.tick, p.t, k["controller"], k["motivation"])
+        raw = encode_checkpoint(robot.id, p.tick, p.t, k["controller"], k["motivation"])
+        if path is not None:
+            write(path, raw)
+        return raw
     except CheckpointWriteError as e:
         robot.checkpoint_failures += 1
         log.error("robot %s: %s; the previous checkpoint is kept (%d failed writes)",
                   robot.id, e, robot.checkpoint_failures)
+        return None
+
+
+def summary(data: dict[str, Any]) -> dict[str, Any]:
+    """What a checkpoint says in a few numbers (`swarm status --knowledge`): time, controller,
+    per strategy its regions, experience, episodes, splits and merges, what imitation imported,
+    the rows of an affordance table."""
+    ctrl = data.get("controller") or {}
+    out: dict[str, Any] = {"robot": data.get("robot"), "tick": data.get("tick"), "t": data.get("t"),
+                           "controller": sorted(ctrl)}
+    strategies = []
+    for st in ctrl.get("strategies", []):
+        labels = st.get("labels", [])
+        exp = st.get("experience", {})
+        c = st.get("counters", {})
+        strategies.append({"regions": len(set(labels)), "experience": len(labels),
+                           "episodes": len(exp.get("episodes", [])) if isinstance(exp, dict) else None,
+                           "splits": c.get("splits"), "merges": c.get("merges")})
+    if strategies:
+        out["strategies"] = strategies
+    imitation = ctrl.get("imitation")
+    if isinstance(imitation, dict) and isinstance(imitation.get("counters"), dict):
+        out["imitation"] = imitation["counters"]
+    table = ctrl.get("affordances")
+    if isinstance(table, dict) and isinstance(table.get("rows"), dict):
+        out["affordance_rows"] = {r: len(rows) for r, rows in table["rows"].items()}
+    if isinstance(ctrl.get("demonstrator"), dict):
+        out["imitatee"] = ctrl["demonstrator"].get("imitatee")
+    return out

@@ -4,6 +4,11 @@ This is the only place where a robot's layers meet Zenoh: a thin adapter around 
 `Robot` core (swarm/robot/core.py), which decides the command, when a status is due and when a
 checkpoint is. The loop blocks on its perception queue; in realtime mode it skips to the newest
 perception when it falls behind. Time is read from `Perception.t` only.
+
+Its knowledge can be asked for on the bus (DESIGN.md: `robot/{id}/knowledge`, a queryable on the
+robot; `swarm status --knowledge ID`): the answer is the checkpoint it made last (the same bytes
+as `knowledge/<id>.json`, also when it has no run directory), never its state mid-step, since
+queries are answered on a Zenoh thread.
 """
 
 from __future__ import annotations
@@ -43,6 +48,9 @@ class RobotProcess:
         self._cmd = node.publisher(keys.cmd(robot_id), lossless=self.lockstep)
         self._status = node.publisher(keys.status(robot_id), lossless=False)
         self._recognition = node.publisher(keys.recognition(robot_id), lossless=False)
+        self._snapshot: bytes | None = None
+        """The last checkpoint's bytes: what the knowledge queryable answers (None before it)."""
+        node.serve(keys.knowledge(robot_id), lambda: self._snapshot)
 
     def _restore(self) -> None:
         loaded = checkpoint.load(self._ckpt, self.id)
@@ -57,8 +65,11 @@ class RobotProcess:
         log.info("robot %s continues from its checkpoint of t = %.1f s", self.id, data["t"])
 
     def save_checkpoint(self) -> None:
-        """Write the robot's knowledge to its run directory (atomically)."""
-        checkpoint.save_knowledge(self.robot, self._ckpt)
+        """Write the robot's knowledge to its run directory (atomically), and keep it for the
+        knowledge queryable."""
+        raw = checkpoint.save_knowledge(self.robot, self._ckpt)
+        if raw is not None:
+            self._snapshot = raw
 
     def _next(self, timeout: float) -> Perception | None:
         try:

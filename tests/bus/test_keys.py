@@ -12,6 +12,7 @@ def test_keys_follow_design():
     assert K.cmd("r1") == "swarm/f1/robot/r1/cmd"
     assert K.status("r1") == "swarm/f1/robot/r1/status"
     assert K.knowledge("r1") == "swarm/f1/robot/r1/knowledge"
+    assert K.all_knowledge() == "swarm/f1/robot/*/knowledge"
     assert K.events() == "swarm/f1/world/events"
     assert K.truth() == "swarm/f1/world/truth"
     assert K.alive("robot", "r1") == "swarm/f1/alive/robot/r1"

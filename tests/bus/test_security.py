@@ -15,8 +15,12 @@ def test_the_acl_denies_by_default_and_gives_each_robot_only_its_own_keys():
     assert acl["enabled"] and acl["default_permission"] == "deny"
     rules = {r["id"]: r for r in acl["rules"]}
     assert rules["robot-r1-pub"]["key_exprs"] == ["swarm/f/robot/r1/cmd", "swarm/f/robot/r1/status",
-                                                  "swarm/f/robot/r1/knowledge",
                                                   "swarm/f/robot/r1/recognition"]
+    # its knowledge is a queryable it answers; only the supervisor and monitors ask
+    assert rules["robot-r1-serve"]["key_exprs"] == ["swarm/f/robot/r1/knowledge"]
+    assert rules["robot-r1-serve"]["messages"] == ["declare_queryable", "reply"]
+    asking = [pol["subjects"] for pol in acl["policies"] if "control-query" in pol["rules"]]
+    assert asking == [["supervisor", "monitor"]]
     assert rules["robot-r1-pub"]["flows"] == ["ingress"]
     assert rules["robot-r1-pub"]["messages"] == ["put", "delete"]
     assert rules["robot-r1-sub"]["key_exprs"] == ["swarm/f/robot/r1/perception"]

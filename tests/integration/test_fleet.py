@@ -17,6 +17,7 @@ from tests.integration.conftest import (
     summary,
     swarm,
     swarm_bg,
+    wait_for_files,
     watching_status,
     without_wall,
 )
@@ -283,3 +284,32 @@ def test_learning_robot_continues_from_its_checkpoint_after_sigkill(tmp_path, en
     assert after.extra["regions"] >= 1 and saved_regions >= 1
     assert after.extra["regions"] == saved_regions or after.extra["experience"] > saved_experience
     assert proc.returncode == 0
+
+
+def test_a_robot_answers_what_it_has_learned_on_the_bus(tmp_path, endpoint):
+    """`swarm status --knowledge r1`: the robot's queryable answers its last checkpoint (the
+    bytes of knowledge/r1.json when it made it), checked as a checkpoint file is."""
+    cfg = tmp_path / "learning.toml"
+    cfg.write_text((CONFIGS / "ctf1.toml").read_text().replace(
+        'controller = "scripted"', 'controller = "learning"\nskills = "scripted"', 1))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--sim-seconds", "100000", "--run-dir", str(rd),
+                    "--listen", endpoint, "--quiet")
+    try:
+        ckpt = rd / "knowledge" / "r1.json"
+        ckpt.parent.mkdir(parents=True, exist_ok=True)
+        wait_for_files(ckpt.parent, ckpt.exists, 120, "the first checkpoint")
+        out = tmp_path / "k.json"
+        r = swarm("status", "--connect", endpoint, "--knowledge", "r1", "--json", str(out))
+        assert r.returncode == 0, r.stdout + r.stderr
+        data = json.loads(out.read_text())
+        assert data["robot"] == "r1" and data["format"] == "swarm.robot.knowledge"
+        assert data["t"] >= 10.0 and data["controller"]["strategies"]
+        assert "robot r1 (fleet ctf1): knowledge at t =" in r.stdout and "regions" in r.stdout
+        r = swarm("status", "--connect", endpoint, "--knowledge", "r9", "--wait", "0.5")
+        assert r.returncode == 1 and "robot 'r9' did not answer" in r.stderr
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=120)
+    # the last reply was an earlier checkpoint of the same run: same robot, not later than the end
+    assert data["t"] <= json.loads((rd / "knowledge" / "r1.json").read_text())["t"]

@@ -92,6 +92,13 @@ def test_only_the_right_robot_in(tmp_path, endpoint):
         forged.put(Command(tick=10**9, motor=(1.0, 1.0)))
         own.put(Command(tick=10**9 + 1))
         assert last.wait(20), "the thief's own last command never arrived"
+        # knowledge: the monitor may ask a robot; a robot's credentials may not (not even its own)
+        _wait_for(rd / "knowledge" / "r2.json")
+        asked = monitor.query(monitor.keys.knowledge("r2"), timeout=5.0)
+        assert [k for k, _ in asked] == [monitor.keys.knowledge("r2")]
+        assert json.loads(asked[0][1])["robot"] == "r2"
+        assert thief.query(thief.keys.knowledge("r2"), timeout=2.0) == []
+        assert thief.query(thief.keys.knowledge("r1"), timeout=2.0) == []
         with pytest.raises(BusError, match="router unreachable"):
             wrong = json.loads((secrets / "robot-r1.json5").read_text())
             wrong["transport"]["auth"]["usrpwd"]["password"] = "not-the-password"
