@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -125,3 +127,72 @@ engine = "{engine}"
     assert not alive, f"left running: {alive}"
     s = json.loads((run / "summary.json").read_text())  # `swarm up` stopped cleanly
     assert s["interrupted"] and not s["completed"]
+
+
+def test_resume_retries_a_failed_run_and_an_interrupted_one_adds_seeds_and_refuses_other_conditions(
+        tmp_path):
+    exp = tmp_path / "tiny.toml"
+    text = f"""
+[experiment]
+name = "tiny"
+scenario = "{CONFIGS / 'ctf1.toml'}"
+seeds = 1
+episodes = 2
+max_sim_seconds = 400.0
+[conditions.only]
+"robots.*.morphology.motor_speed" = 0.2
+"""
+    exp.write_text(text)
+    out = tmp_path / "out"
+    runs = out / "runs" / "only"
+
+    def started(seed):
+        ev = runs / f"seed-{seed}" / "events.jsonl"
+        return lambda: ev.exists() and '"kind": "start"' in ev.read_text()
+
+    # 1. seed 1's `swarm up` dies (SIGKILL): the runner records it as failed and goes on to seed 2
+    proc = swarm_bg("experiment", "run", str(exp), "--out", str(out), "--jobs", "1", "--seeds", "2")
+    try:
+        wait_for_files(tmp_path, started(1), 90, "seed 1's start", proc)
+        [up] = _children(proc.pid)
+        os.kill(up, signal.SIGKILL)
+        stdout, stderr = proc.communicate(timeout=240)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, stdout + stderr
+    assert "1 runs made now, 0 finished earlier, 1 failed" in stdout
+    assert json.loads((runs / "seed-1" / "failed.json").read_text())["exit_code"] == -signal.SIGKILL
+    assert (runs / "seed-2" / "summary.json").exists()
+    # 2. the next run retries it, keeping the failed attempt aside
+    r = swarm("experiment", "run", str(exp), "--out", str(out), "--jobs", "1", "--seeds", "2")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1 runs made now, 1 finished earlier, 0 failed" in r.stdout
+    assert (runs / "seed-1.failed-1" / "failed.json").exists()
+    assert not (runs / "seed-1" / "failed.json").exists()
+    # 3. more seeds: the runner is killed during seed 3 (an interrupted experiment) ...
+    proc = swarm_bg("experiment", "run", str(exp), "--out", str(out), "--jobs", "1", "--seeds", "3")
+    try:
+        wait_for_files(tmp_path, started(3), 90, "seed 3's start", proc)
+        ups = {f"up-{p}": p for p in _children(proc.pid)}
+        proc.kill()
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert not wait_gone(ups, 60)
+    # ... and resumed: only seed 3 runs again
+    r = swarm("experiment", "run", str(exp), "--out", str(out), "--jobs", "1", "--seeds", "3")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1 runs made now, 2 finished earlier, 0 failed" in r.stdout
+    assert (runs / "seed-3.failed-1").is_dir() and (runs / "seed-3" / "summary.json").exists()
+    with open(out / "runs.csv") as f:
+        assert sorted((x["seed"], x["status"]) for x in csv.DictReader(f)) == [
+            ("1", "finished"), ("2", "finished"), ("3", "finished")]
+    # 4. other conditions in the same directory are refused, and nothing runs
+    exp.write_text(text.replace("motor_speed\" = 0.2", "motor_speed\" = 0.1"))
+    before = sorted(p.name for p in runs.iterdir())
+    r = swarm("experiment", "run", str(exp), "--out", str(out), "--seeds", "3")
+    assert r.returncode == 2 and "with other conditions; use another --out" in r.stderr
+    assert r.stderr.strip().splitlines() == [r.stderr.strip()]
+    assert sorted(p.name for p in runs.iterdir()) == before
