@@ -225,3 +225,39 @@ def test_a_killed_supervisor_leaves_no_process_behind(tmp_path, endpoint):
     assert set(children) == {"router", "world", "r1"}
     alive = wait_gone(children, 15)
     assert not alive, f"left running: {alive}"
+
+
+def test_a_robot_past_its_restart_limit_is_given_up_and_the_others_go_on(tmp_path, endpoint):
+    """restart_limit = 1: r1 killed once is restarted; killed again it is not, the supervisor
+    reports the failure, and the world, after rejoin_timeout, says robot_gone and goes on with r2."""
+    text = (CONFIGS / "ctf1.toml").read_text()
+    block = 'controller = "scripted"\ntarget_base = "yellow"\n'
+    second = '\n[[robots]]\nid = "r2"\nposition = [1.2, -2.0]\n' + block
+    text = text.replace(block, block + "restart_limit = 1\n" + second, 1)
+    cfg = tmp_path / "two.toml"
+    cfg.write_text(text.replace('clock = "lockstep"', 'clock = "lockstep"\nrejoin_timeout = 2.0'))
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(cfg), "--wall-seconds", "25", "--run-dir", str(rd), "--listen", endpoint,
+                    "--quiet")
+    try:
+        with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
+            statuses.wait(lambda k, st: st.t > 2, timeout=90)
+            os.kill(pids(rd)["r1"], signal.SIGKILL)
+            statuses.wait(lambda k, st: st.restarts == 1, timeout=90)  # the restarted process
+            os.kill(pids(rd)["r1"], signal.SIGKILL)
+        with watching_status(endpoint, "ctf1", "r2") as (node, statuses):
+            _, last = statuses.wait(lambda k, st: True, timeout=60)  # r2 steps on without r1
+            statuses.wait(lambda k, st: st.t > last.t + 5, timeout=60)
+        out, err = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, out + err
+    assert "robot r1 exited with code -9" in out + err
+    evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
+    restarts = [e for e in evs if e["kind"] == "restart" and e["robot"] == "r1"]
+    gone = [e for e in evs if e["kind"] == "robot_gone"]
+    assert len(restarts) == 1 and [e["robot"] for e in gone] == ["r1"]
+    assert max(e["tick"] for e in evs) > gone[0]["tick"]  # the world went on after giving up
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["restarts"]["r1"] == 1 and s["restarts"]["r2"] == 0
