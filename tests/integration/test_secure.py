@@ -155,3 +155,79 @@ def test_tls_links_when_certificates_are_given(tmp_path, endpoint):
     s = json.loads((rd / "summary.json").read_text())
     assert s["completed"] and s["deliveries"]["total"] >= 1
     assert s["router"].startswith("tls/") and "listening on tls/" in (rd / "logs" / "router.log").read_text()
+
+
+def test_nobody_forges_the_worlds_events_the_supervisors_or_another_robots_status(tmp_path, endpoint):
+    """r1's credentials and a monitor's try to publish an `end` event as the world, a restart as
+    the supervisor and r2's status: none of it reaches a reader, while r1's own status does."""
+    from swarm.protocol import WorldEvent
+
+    rd = tmp_path / "run"
+    proc = swarm_bg("up", str(_two_robots(tmp_path)), "--secure", "--wall-seconds", "20", "--run-dir",
+                    str(rd), "--listen", endpoint, "--quiet")
+    secrets = rd / "secrets"
+    got: dict[str, int] = {"world_end": 0, "supervisor": 0, "r2_status": 0, "r1_status": 0, "world": 0}
+    lock = threading.Lock()
+    own_arrived = threading.Event()
+    marker = 10**9
+    try:
+        _wait_for(secrets / "supervisor.json5")
+        _wait_for(rd / "processes.json")
+        spy = _as(endpoint, secrets / "supervisor.json5")  # reads what the supervisor reads
+
+        def on_event(key, ev):
+            if key == spy.keys.events():
+                with lock:
+                    got["world"] += 1  # the real ones: the spy does read the world's events
+            if ev.tick == marker:
+                with lock:
+                    got["supervisor" if key == spy.keys.supervisor_events() else "world_end"] += 1
+
+        def on_status(key, st):
+            if st.tick == marker:
+                with lock:
+                    got[f"{spy.keys.robot_of(key)}_status"] += 1
+                if spy.keys.robot_of(key) == "r1":
+                    own_arrived.set()
+
+        spy.subscribe(spy.keys.events(), WorldEvent, on_event)
+        spy.subscribe(spy.keys.supervisor_events(), WorldEvent, on_event)
+        spy.subscribe(spy.keys.all_status(), RobotStatus, on_status)
+        stepping = Waiter()
+        spy.subscribe(spy.keys.all_status(), RobotStatus, stepping)
+        stepping.wait(lambda k, st: True, timeout=60)
+        thief = _as(endpoint, secrets / "robot-r1.json5")
+        monitor = _as(endpoint, secrets / "monitor.json5")
+        end = WorldEvent("end", marker, 1e6, detail={"ticks": float(marker)})
+        restart = WorldEvent("restart", marker, 1e6, robot="r2", detail={"exit_code": 1.0})
+        forged = [(thief, thief.keys.events(), end), (thief, thief.keys.supervisor_events(), restart),
+                  (monitor, monitor.keys.events(), end), (monitor, monitor.keys.supervisor_events(), restart),
+                  (thief, thief.keys.status("r2"),
+                   RobotStatus("r2", marker, 1e6, "scripted", "forged", 0, 0.0))]
+        pubs = [(node.publisher(key, lossless=True), msg) for node, key, msg in forged]
+        own = thief.publisher(thief.keys.status("r1"), lossless=True)
+        mine = RobotStatus("r1", marker, 1e6, "scripted", "own", 0, 0.0)
+        for _ in range(200):  # until the control, on its own key, is seen to arrive
+            for pub, msg in pubs:
+                pub.put(msg)
+            own.put(mine)
+            if own_arrived.wait(0.1):
+                break
+        for pub, msg in pubs:  # one session's puts arrive in order: after these, the control
+            pub.put(msg)
+        own_arrived.clear()
+        own.put(mine)
+        assert own_arrived.wait(20), "the thief's own status never arrived"
+        out, err = proc.communicate(timeout=120)
+        for node in (thief, monitor, spy):
+            node.close()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out + err
+    assert got["r1_status"] >= 2 and got["world"] > got["world_end"]
+    assert got["world_end"] == got["supervisor"] == got["r2_status"] == 0
+    s = json.loads((rd / "summary.json").read_text())
+    assert s["completed"] and s["restarts"] == {"r1": 0, "r2": 0}
+    evs = [json.loads(line) for line in (rd / "events.jsonl").read_text().splitlines()]
+    assert not any(e["tick"] == marker for e in evs)
