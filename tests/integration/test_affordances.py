@@ -9,7 +9,11 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tests.integration.conftest import CONFIGS, swarm
+
+pytestmark = pytest.mark.integration
 
 T, F, U = 1.0, 0.0, None  # table rows: T, F, untested or ⊥
 

@@ -11,6 +11,8 @@ from PIL import Image
 
 from tests.integration.conftest import events, free_port, swarm, swarm_bg
 
+pytestmark = pytest.mark.integration
+
 
 @pytest.mark.timeout(600)
 def test_demo_runs_learners_that_imitate_and_says_what_they_learned(tmp_path, browser):

@@ -11,7 +11,11 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from tests.integration.conftest import CONFIGS, events, swarm
+
+pytestmark = pytest.mark.integration
 
 
 def _log(run_dir, robot: str) -> list[dict]:

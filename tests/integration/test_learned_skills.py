@@ -9,7 +9,11 @@ import json
 import os
 import signal
 
+import pytest
+
 from tests.integration.conftest import CONFIGS, pids, swarm_bg, watching_status
+
+pytestmark = pytest.mark.integration
 
 APPROACH = "decrease angle(object) + decrease distance(object)"
 

@@ -14,6 +14,8 @@ from PIL import Image
 
 from tests.integration.conftest import CONFIGS, events, free_port, swarm, swarm_bg
 
+pytestmark = pytest.mark.integration
+
 
 def _stop(*procs: subprocess.Popen | None) -> None:
     for p in procs:
