@@ -8,7 +8,7 @@ import signal
 
 import pytest
 
-from tests.integration.conftest import CONFIGS, pids, swarm_bg, wait_gone, watching_status
+from tests.integration.conftest import CONFIGS, pids, swarm_bg, wait_for_files, wait_gone, watching_status
 
 pytestmark = pytest.mark.integration
 
@@ -20,6 +20,22 @@ def _learning_config(tmp_path):
     return cfg
 
 
+def _stop_between_writes(pid: int, ckpt) -> None:
+    """SIGSTOP the robot at a moment when it is not writing its checkpoint: no temporary file,
+    and the checkpoint in place (not between its two renames). Stopped mid-write, it is let go
+    on until the write is done (woken by the file system) and stopped again."""
+    def idle() -> bool:
+        return ckpt.exists() and not ckpt.with_name(ckpt.name + ".tmp").exists()
+
+    for _ in range(20):
+        os.kill(pid, signal.SIGSTOP)
+        if idle():
+            return
+        os.kill(pid, signal.SIGCONT)
+        wait_for_files(ckpt.parent, idle, 30, "the checkpoint write to finish")
+    raise AssertionError("the robot was writing its checkpoint every time it was stopped")
+
+
 def test_a_corrupt_checkpoint_falls_back_to_the_previous_good_one(tmp_path, endpoint):
     rd = tmp_path / "run"
     proc = swarm_bg("up", str(_learning_config(tmp_path)), "--wall-seconds", "30", "--run-dir", str(rd),
@@ -29,7 +45,7 @@ def test_a_corrupt_checkpoint_falls_back_to_the_previous_good_one(tmp_path, endp
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: st.extra.get("experience", 0) >= 8 and st.t > 6, timeout=90)
             pid = pids(rd)["r1"]
-            os.kill(pid, signal.SIGSTOP)  # no checkpoint is written while we damage it
+            _stop_between_writes(pid, ckpt)  # no checkpoint is written while we damage it
             prev = json.loads((rd / "knowledge" / "r1.json.prev").read_text())
             text = ckpt.read_text()
             ckpt.write_text(text[: len(text) // 2])  # truncated, as by a crash mid-write elsewhere
@@ -55,8 +71,11 @@ def test_a_failed_checkpoint_write_keeps_the_old_one_and_is_reported(tmp_path, e
     try:
         with watching_status(endpoint, "ctf1", "r1") as (node, statuses):
             statuses.wait(lambda k, st: ckpt.exists() and st.t > 3, timeout=90)
+            pid = pids(rd)["r1"]
+            _stop_between_writes(pid, ckpt)  # not while it writes that very path
             (rd / "knowledge" / "r1.json.tmp").mkdir()  # every further write fails, as on a full disk
             kept = ckpt.read_bytes()
+            os.kill(pid, signal.SIGCONT)
             _, st = statuses.wait(lambda k, st: st.extra.get("checkpoint_failures", 0) >= 2, timeout=60)
         out, err = proc.communicate(timeout=120)
     finally:
