@@ -89,7 +89,7 @@ def test_an_affordance_exploration_phase_comes_before_the_task():
     assert all(s.startswith("affordances:") for s in states[:50])
     assert not any(s.startswith("affordances:") for s in states[50:])
     assert c.explorer is None and c.status_extra()["experience"] >= 1
-    assert states[1] != "affordances:choose" or states[10] != "affordances:choose"  # it acted
+    assert states[0] == "affordances:choose" and states[1] == "affordances:approach_push"  # it acted
 
 
 def test_no_exploration_phase_by_default():

@@ -64,9 +64,15 @@ def test_delivery_makes_it_open_and_back_off():
 
 def test_stuck_against_something_backs_off():
     c = controller()
+    states, motors = [], []
     for k in range(40):
         cmd = c.step(perc(k, [obj(2.0, 0.0)], bumper=True, v=0.0))
-    assert c.state() == "backoff" or cmd.motor[0] <= 0
+        states.append(c.state())
+        motors.append(cmd.motor)
+    # deterministic: once stuck it reverses, then turns on the spot, and is still backing off
+    k = states.index("backoff")
+    assert 0 < k < 30 and set(states[k:]) == {"backoff"}
+    assert motors[k] == (-0.6, 0.0) and motors[-1] == (0.0, -1.0)
 
 
 def test_nothing_in_sight_searches():
