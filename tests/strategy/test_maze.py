@@ -100,9 +100,9 @@ def test_fine_abstraction_learns_a_shortest_path_in_both_mazes():
 
 
 @pytest.mark.timeout(900)  # 90 s quiet, past pytest's 300 s on 2 busy cores
-@pytest.mark.parametrize("size, max_steps, seeds, at_least",
-                         [((6, 5, 2), 200, 8, 7), ((10, 8, 3), 300, 16, 10)])
-def test_thesis_heuristics_learn_a_shortest_path_in_most_runs(size, max_steps, seeds, at_least):
+@pytest.mark.parametrize("size, max_steps, seeds, expected",
+                         [((6, 5, 2), 200, 8, 7), ((10, 8, 3), 300, 16, 11)])
+def test_thesis_heuristics_learn_a_shortest_path_in_most_runs(size, max_steps, seeds, expected):
     maze = LMaze(*size)
     found, regions = 0, []
     for seed in range(seeds):
@@ -113,5 +113,6 @@ def test_thesis_heuristics_learn_a_shortest_path_in_most_runs(size, max_steps, s
     print(f"heuristics {maze.w}x{maze.h}: shortest path in {found}/{seeds} seeds; regions {regions} "
           f"of {len(maze.free)} cells")
     # a shortest path of an L maze moves only east and south: the same strategy in both sizes
-    assert found >= at_least
+    # deterministic: the fixed seeds give exactly this many; a change that moves it says why
+    assert found == expected
     assert max(regions) <= 0.6 * len(maze.free)  # coarser than one region per cell
