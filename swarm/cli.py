@@ -710,11 +710,10 @@ def status(
     RUN_DIR/secrets/monitor.json5)."""
     from rich.console import Console
 
-    from swarm.bus.keys import Keys
     from swarm.bus.node import Node
     from swarm.bus.session import SessionSpec
+    from swarm.fleet.monitor import fleet_view
     from swarm.fleet.table import status_table
-    from swarm.protocol import RobotStatus
 
     if json_file is not None and knowledge is None:
         raise _fail("--json needs --knowledge ID")
@@ -728,18 +727,10 @@ def status(
             return
         shown = 0
         for name in fleets:
-            node.keys = Keys(name)
-            statuses: dict = {}
-            node.subscribe(node.keys.all_status(), RobotStatus,
-                           lambda k, st, d=statuses: d.__setitem__(st.id, st))
-            alive = node.alive_now()
-            if not alive:
+            view = fleet_view(node, name, wait)
+            if view is None:
                 continue
-            deadline = time.monotonic() + wait
-            robots = {i for r, i in alive if r == "robot"}
-            while time.monotonic() < deadline and not robots <= set(statuses):
-                time.sleep(0.05)
-            table = status_table(node.alive_now(), statuses)
+            table = status_table(view.alive, view.statuses)
             table.title = f"fleet {name}: live processes"
             console.print(table)
             shown += 1
@@ -751,17 +742,16 @@ def status(
 def _print_knowledge(node, fleets: list[str], robot_id: str, wait: float, json_file: Path | None,
                      console) -> None:
     """`swarm status --knowledge ID`: the robot's last checkpoint, asked for on the bus."""
-    from swarm.bus.keys import Keys
+    from swarm.fleet.monitor import ask_knowledge
     from swarm.robot import checkpoint
 
     for name in fleets:
-        node.keys = Keys(name)
-        replies = node.query(node.keys.knowledge(robot_id), timeout=max(wait, 0.5))
-        if not replies:
+        raw = ask_knowledge(node, name, robot_id, timeout=max(wait, 0.5))
+        if raw is None:
             continue
-        data = checkpoint.parse(replies[0][1], robot_id, f"from robot {robot_id}")
+        data = checkpoint.parse(raw, robot_id, f"from robot {robot_id}")
         if json_file is not None:
-            json_file.write_bytes(replies[0][1])
+            json_file.write_bytes(raw)
         s = checkpoint.summary(data)
         console.print(f"robot {robot_id} (fleet {name}): knowledge at t = {s['t']:.1f} s "
                       f"(tick {s['tick']}): {', '.join(s['controller']) or 'nothing learned'}")

@@ -163,13 +163,16 @@ class Node:
         self._held.append(
             self.session.liveliness().declare_subscriber(key_expr, on_sample, history=True))
 
-    def alive_now(self, key_expr: str | None = None, timeout: float = 1.0) -> list[tuple[str, str]]:
-        """(role, id) of the tokens alive now under key_expr (default: the whole fleet)."""
+    def alive_now(self, key_expr: str | None = None, timeout: float = 1.0,
+                  keys: Keys | None = None) -> list[tuple[str, str]]:
+        """(role, id) of the tokens alive now under key_expr (default: the whole fleet of
+        `keys`, this node's fleet unless given)."""
+        keys = keys or self.keys
         out = []
-        replies = self.session.liveliness().get(key_expr or self.keys.all_alive(), timeout=timeout)
+        replies = self.session.liveliness().get(key_expr or keys.all_alive(), timeout=timeout)
         for reply in replies:
             if reply.ok is not None:
-                parsed = self.keys.alive_of(str(reply.ok.key_expr))
+                parsed = keys.alive_of(str(reply.ok.key_expr))
                 if parsed:
                     out.append(parsed)
         return sorted(out)
