@@ -1138,10 +1138,14 @@ def _bench_output(rows: list[dict], json_file: Path | None, title: str) -> None:
 
     t = Table(title=title)
     secure = any("secure" in r for r in rows)
-    for col in ("robots", "ticks_per_s", "rtf", *(["mode"] if secure else [])):
+    per_robot = any("robot_cpu_ms_per_tick" in r for r in rows)
+    extra = ["robot CPU ms/tick", "robot MiB", "world CPU ms/tick"] if per_robot else []
+    for col in ("robots", "ticks_per_s", "rtf", *extra, *(["mode"] if secure else [])):
         t.add_column(col, justify="right")
     for r in rows:
-        t.add_row(str(r["robots"]), f"{r['ticks_per_s']:.1f}", f"{r['rtf']:.2f}x",
+        cells = ([f"{r['robot_cpu_ms_per_tick']:.2f}", f"{r['robot_rss_mb']:.0f}",
+                  f"{r['world_cpu_ms_per_tick']:.2f}"] if per_robot else [])
+        t.add_row(str(r["robots"]), f"{r['ticks_per_s']:.1f}", f"{r['rtf']:.2f}x", *cells,
                   *([("secure" if r.get("secure") else "open")] if secure else []))
     Console().print(t)
     if json_file:
@@ -1172,16 +1176,26 @@ def bench_fleet(
     sim_seconds: Annotated[float, typer.Option(help="Simulated seconds per count.")] = 20.0,
     secure: Annotated[bool, typer.Option(help="Also run each count in secure mode (its cost).")] = False,
     json_file: Annotated[Path | None, typer.Option("--json", help="Write results here.")] = None,
+    controller: Annotated[str | None, typer.Option(
+        help="The robots' controller, e.g. learning (default: the config's first robot's).")] = None,
+    skills: Annotated[str | None, typer.Option(
+        help="With --controller learning: scripted (hand-made) or learned skills.")] = None,
+    imitation: Annotated[bool | None, typer.Option(
+        "--imitation/--no-imitation", help="The robots imitate (§8).")] = None,
 ) -> None:
-    """Lockstep fleets of scripted robots as real processes: ticks per second and real-time factor."""
+    """Lockstep fleets of N copies of the config's first robot as real processes: ticks per
+    second, real-time factor, and per robot its CPU per tick and memory."""
     counts = _counts(robots)
     from swarm.fleet.bench import bench_fleet as run
 
     sc = cfgmod.load(config)
-    rows = run(sc, counts, sim_seconds=sim_seconds)
+    over = {k: v for k, v in (("controller", controller), ("skills", skills),
+                              ("imitation", imitation)) if v is not None}
+    rows = run(sc, counts, sim_seconds=sim_seconds, **over)
     if secure:
-        rows += run(sc, counts, sim_seconds=sim_seconds, secure=True)
-    _bench_output(rows, json_file, f"fleet: {sc.scenario.name}, lockstep")
+        rows += run(sc, counts, sim_seconds=sim_seconds, secure=True, **over)
+    kind = ", ".join(f"{k} {v}" for k, v in over.items()) or sc.robots[0].controller
+    _bench_output(rows, json_file, f"fleet: {sc.scenario.name}, lockstep, {kind}")
 
 
 @bench_app.command("soak")

@@ -315,3 +315,19 @@ def test_a_robot_answers_what_it_has_learned_on_the_bus(tmp_path, endpoint):
         proc.communicate(timeout=120)
     # the last reply was an earlier checkpoint of the same run: same robot, not later than the end
     assert data["t"] <= json.loads((rd / "knowledge" / "r1.json").read_text())["t"]
+
+
+def test_bench_fleet_runs_learning_robots_and_reports_their_cpu_and_memory(tmp_path):
+    out = tmp_path / "bench.json"
+    r = swarm("bench", "fleet", CTF1, "--robots", "2", "--sim-seconds", "30", "--controller", "learning",
+              "--skills", "scripted", "--imitation", "--json", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    [row] = json.loads(out.read_text())
+    assert row["robots"] == 2 and row["ok"] and row["late"] == 0
+    # measured, not asserted as speeds: present, and what a live Python process has
+    assert row["robot_cpu_ms_per_tick"] > 0 and row["world_cpu_ms_per_tick"] > 0
+    assert row["robot_rss_mb"] > 20 and row["world_rss_mb"] > 20
+    assert "controller learning" in r.stdout and "robot CPU" in r.stdout
+    bad = swarm("bench", "fleet", CTF1, "--robots", "1", "--controller", "bogus")
+    assert bad.returncode == 2 and "robots[0].controller: 'bogus' is not allowed" in bad.stderr
+    assert bad.stderr.strip().splitlines() == [bad.stderr.strip()]
