@@ -99,7 +99,7 @@ def _check_plain(value: Any) -> None:
             try:  # a list of numbers (the bulk: training rows) is summed in C: finite or not
                 if math.isfinite(sum(x)):
                     continue
-            except TypeError:  # not all numbers: look at each
+            except (TypeError, OverflowError):  # not all numbers (or an int past float): each
                 pass
             stack.extend(x)
 

@@ -4,6 +4,7 @@ ticker, and a screenshot has robots where the world's truth puts them."""
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import subprocess
@@ -134,28 +135,37 @@ def test_view_refuses_a_directory_that_is_not_a_run(tmp_path):
     assert out.returncode == 2 and out.stderr.startswith("error:") and "config.toml" in out.stderr
 
 
-@pytest.mark.timeout(400)
-def test_live_view_of_a_secure_fleet_with_the_monitors_credentials(tmp_path, endpoint, browser):
+@contextlib.contextmanager
+def _secure_fleet_in_view(tmp_path, endpoint, browser, name: str, sim_seconds: float):
+    """A secure fleet of configs/<name>.toml and `swarm view` attached to it with the monitor's
+    credentials; yields (run directory, page) and stops both."""
     from tests.integration.conftest import wait_for_files
 
+    config = CONFIGS / f"{name}.toml"
     run = tmp_path / "run"
-    fleet = swarm_bg("up", str(CONFIGS / "ctf3.toml"), "--secure", "--sim-seconds", "900",
+    fleet = swarm_bg("up", str(config), "--secure", "--sim-seconds", str(sim_seconds),
                      "--listen", endpoint, "--run-dir", str(run), "--quiet")
     view = None
     try:
         monitor = run / "secrets" / "monitor.json5"
         (run / "secrets").mkdir(parents=True, exist_ok=True)
         wait_for_files(run / "secrets", monitor.exists, 60, f"{monitor} to appear")
-        view = swarm_bg("view", "--connect", endpoint, "--fleet", "ctf3", "--zenoh-config",
-                        str(monitor), "--config", str(CONFIGS / "ctf3.toml"), "--port", str(free_port()))
+        view = swarm_bg("view", "--connect", endpoint, "--fleet", name, "--zenoh-config",
+                        str(monitor), "--config", str(config), "--port", str(free_port()))
         page = browser.new_page(viewport={"width": 1300, "height": 760})
         page.goto(_serving(view))
+        yield run, page
+    finally:
+        _stop(view, fleet)
+
+
+@pytest.mark.timeout(400)
+def test_live_view_of_a_secure_fleet_with_the_monitors_credentials(tmp_path, endpoint, browser):
+    with _secure_fleet_in_view(tmp_path, endpoint, browser, "ctf3", 900) as (_, page):
         page.wait_for_function("window.view && window.view.ready && "
                                "document.querySelectorAll('#robots tbody tr').length == 6 && "
                                "window.view.ticker.some(l => l.includes(' delivered '))",
                                timeout=240000)
-    finally:
-        _stop(view, fleet)
 
 
 def test_view_of_an_unreachable_router_is_one_line(tmp_path):
@@ -184,20 +194,7 @@ def test_live_view_shows_recognitions_and_restarts_from_the_bus(tmp_path, endpoi
     import os
     import signal
 
-    from tests.integration.conftest import wait_for_files
-
-    run = tmp_path / "run"
-    fleet = swarm_bg("up", str(CONFIGS / "demo.toml"), "--secure", "--sim-seconds", "3000",
-                     "--listen", endpoint, "--run-dir", str(run), "--quiet")
-    view = None
-    try:
-        monitor = run / "secrets" / "monitor.json5"
-        (run / "secrets").mkdir(parents=True, exist_ok=True)
-        wait_for_files(run / "secrets", monitor.exists, 60, f"{monitor} to appear")
-        view = swarm_bg("view", "--connect", endpoint, "--fleet", "demo", "--zenoh-config",
-                        str(monitor), "--config", str(CONFIGS / "demo.toml"), "--port", str(free_port()))
-        page = browser.new_page(viewport={"width": 1300, "height": 760})
-        page.goto(_serving(view))
+    with _secure_fleet_in_view(tmp_path, endpoint, browser, "demo", 3000) as (run, page):
         page.wait_for_function("window.view && window.view.ready && "
                                "Object.keys(window.view.recognitions).length > 0", timeout=400000)
         recs = page.evaluate("window.view.recognitions")
@@ -213,6 +210,4 @@ def test_live_view_shows_recognitions_and_restarts_from_the_bus(tmp_path, endpoi
         os.kill(pid, signal.SIGKILL)
         page.wait_for_function(f"window.view.ticker.some(l => l.includes('restart {victim}'))",
                                timeout=120000)
-    finally:
-        _stop(view, fleet)
     assert any(e["kind"] == "restart" and e["robot"] == victim for e in events(run))

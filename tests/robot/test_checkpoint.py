@@ -128,3 +128,10 @@ def test_the_file_is_the_canonical_body_with_its_checksum(tmp_path):
     data = json.loads(path.read_text())
     assert data["version"] == 3 and data["checksum"] == ck.checksum(data)
     assert path.read_bytes().startswith(b'{"controller":{"a":[0.25],"b":1},"format":')
+
+
+def test_an_integer_too_large_for_json_is_a_failed_write(tmp_path):
+    # the finite check sums lists; an int past a float's range must not crash it
+    path = ck.path_for(tmp_path, "r1")
+    with pytest.raises(ck.CheckpointWriteError, match="not plain JSON"):
+        ck.save(path, "r1", 1, 0.1, {"x": [10**400, 1.0]}, {})
