@@ -64,6 +64,10 @@ class SkillConfig:
     """Babbling between two training attempts, so they start from different states (ours)."""
     train_noise: float = param(0.2, lo=0.0, hi=1.0)
     """Std of the Gaussian noise added to the commands while a skill is trained (ours)."""
+    step_seconds: float = param(0.0, lo=0.0, hi=10.0)
+    """The skill layer's time step (s): it learns from (S(t), M(t), S(t + step)) and commands a
+    new M only every `step`, holding it in between (§6.2.2-6.2.3 speak of "the next time step"
+    without a length; ours). 0 = every perception, the control period (the thesis' reading)."""
     exploration_limit: float = param(1800.0, lo=1.0, hi=1e7)
     """Simulated seconds after which the strategy ends exploration if one skill is reliable (ours)."""
     kinds: tuple[str, ...] = param(MODEL_KINDS, choices=MODEL_KINDS)

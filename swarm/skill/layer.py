@@ -40,6 +40,16 @@ Choices where the thesis is open:
   action bound to it waited out its 30 s time limit standing still: measured on ctf1, 30 of
   the first 1,400 s). The failure is the §5.5.2 signal: the strategy learns where it is useless.
 - A training attempt that would end at once (W <= C_s or W >= C_a at the start) is not made.
+- The layer's time step (`step_seconds`, ours; the thesis says "the next time step" without a
+  length): by default every perception (the control period, 0.1 s here). Our wheels are velocity
+  motors with limited force: a turn-rate command takes 3-5 ticks to take effect, so over one
+  tick the next angle and distance follow the current motion, and a command's own effect is a
+  small part of the prediction. Measured on ctf1, learned skills, seed 3 at t = 505 s: the best
+  one-step models predicted a spread of 0.04 rad in the next angle and 0.006 m in the next
+  distance over the whole motor grid, the minimizer's one-step choice flipped between (1, -1)
+  and (-1, 1) every 0.5 s, and "approach the object" covered 0.3 m of 3 m in its 30 s. With a
+  longer step the models learn what a held command does over the step and the minimizer
+  chooses for that span; a command is held in between.
 - In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
   a run is reproducible; the robot may pass a `deadline` in realtime mode.
 """
@@ -60,6 +70,8 @@ from swarm.skill.models import ModelManager, ModelParams
 EXPLORATION, EXPLOITATION = "exploration", "exploitation"
 RUNNING, SUCCESS, FAILURE = "running", "success", "failure"
 FORMAT_VERSION = 1
+STEP_SLACK = 1e-6
+"""Seconds by which a step may end early, so that float times on the tick grid fall on it."""
 
 
 def by_object(percept: Percept) -> dict[str, dict[str, float]]:
@@ -119,6 +131,9 @@ class SkillLayer:
         self._own: dict[str, float] = {}
         """The robot's own measured motion at the last perception (model inputs)."""
         self._motor = np.zeros(self.n_actuators)
+        self._next_step = -np.inf
+        self._due = True
+        """Whether the last perception began a step (`step_seconds`): only then a new command."""
         self._t_start: float | None = None
         self._hold_until = -np.inf
         self._rest_until = -np.inf
@@ -134,6 +149,11 @@ class SkillLayer:
         `own` is the robot's own measured motion now (e.g. {"self.v": ..., "self.w": ...})."""
         if self._t_start is None:
             self._t_start = float(t)
+        self._due = t >= self._next_step
+        if not self._due:  # within a step: the command holds, nothing is learned (step_seconds)
+            return
+        if self.config.step_seconds > 0.0:
+            self._next_step = float(t) + self.config.step_seconds - STEP_SLACK
         if self._prev is not None:
             self.models.observe(by_object(self._prev), self._motor, by_object(percept), self._own)
         self._own = {k: float(v) for k, v in (own or {}).items()}
@@ -183,6 +203,8 @@ class SkillLayer:
     def explore(self, percept: Percept, t: float, rng: np.random.Generator) -> np.ndarray:
         """The motor vector of one exploration tick: babbling, or training the top-ranked skill."""
         c = self.config
+        if not self._due:
+            return self._motor.copy()
         babbling = self.explored_for(t) < c.babble_seconds or t < self._rest_until
         if self._training is None and not babbling:
             self._training = self._begin_training(percept, t, rng)
@@ -270,6 +292,8 @@ class SkillLayer:
         outcome = run.status(percept, t, self.config.skill_time_limit)
         if outcome != RUNNING:  # the run stays: asked again, it answers again (as a manual skill)
             return self._set(np.zeros(self.n_actuators)), outcome
+        if not self._due:
+            return self._motor.copy(), RUNNING
         m = self.command(run.action, run, percept, deadline)
         return self._set(self._motor if m is None else m), RUNNING
 

@@ -9,6 +9,8 @@ reliable, and then execute a notified action to success in exploitation mode.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from swarm.skill.config import SkillConfig
@@ -115,3 +117,38 @@ def test_a_skill_whose_object_is_not_perceived_fails():
     assert layer.execute(seen, 20.9)[1] == RUNNING
     assert layer.execute(other, 21.5)[1] == RUNNING
     assert layer.execute(other, 22.0)[1] == FAILURE  # unseen since 20.9
+
+
+def test_a_step_longer_than_the_tick_holds_the_command_and_learns_once_per_step():
+    """`step_seconds` = 3 ticks: the layer learns from one experience per step and commands a
+    new motor vector only at a step's start, in exploration and in exploitation."""
+    config = dataclasses.replace(CONFIG, step_seconds=0.3)
+    rng = np.random.default_rng(6)
+    robot = DiffDrive()
+    percept = robot.reset(rng)
+    layer = SkillLayer(config)
+    seen = []
+    observe = layer.models.observe
+    layer.models.observe = lambda *a: (seen.append(1), observe(*a))[1]
+    motors = []
+    for k in range(600):
+        t = k * robot.params.dt
+        layer.perceive(percept, t)
+        motors.append(layer.explore(percept, t, rng))
+        percept = robot.step(motors[-1])
+    changed = [k for k in range(1, len(motors)) if not np.array_equal(motors[k], motors[k - 1])]
+    assert changed and all(k % 3 == 0 for k in changed)
+    assert len(seen) == 600 // 3 - 1
+    assert layer.actions, "the layer still learns skills with a longer step"
+    index = 0
+    layer.exploit()
+    layer.start(index, percept, 60.0)
+    held = []
+    for k in range(600, 612):
+        t = k * robot.params.dt
+        layer.perceive(percept, t)
+        motor, _ = layer.execute(percept, t)
+        held.append(motor)
+        percept = robot.step(motor)
+    changed = [k for k in range(1, len(held)) if not np.array_equal(held[k], held[k - 1])]
+    assert all(k % 3 == 0 for k in changed)
