@@ -49,6 +49,10 @@ class SkillConfig:
     tolerance"; ours). Measured on ctf1, learned skills, seeds 1-8, 1,800 s: 0.05 lets "decrease
     distance to object" succeed ~0.4 m short of the jaws (22 deliveries in seeds 1-6); 0.02 and
     0.01 gave 33 and 34 there, 43 each over seeds 1-8."""
+    success: str = param("sum", choices=("sum", "each"))
+    """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
+    every error function at or below its own share of C_s, so that one feature's tolerance
+    cannot be spent on another (see swarm/skill/layer.py)."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
     lost_seconds: float = param(1.0, lo=0.0, hi=3600.0)

@@ -276,6 +276,12 @@ class BoundSkill:
             total += float(e.value(float(_read(ref, *key)), float(_read(current, *key))))
         return total
 
+    def errors(self, ref: Mapping[tuple[str, str], float],
+               current: Mapping[tuple[str, str], float]) -> tuple[float, ...]:
+        """Each error function's value f_e^k(I(t_i), I(t_j)), the terms of W (Eq. 6.5)."""
+        return tuple(float(e.value(float(_read(ref, *key)), float(_read(current, *key))))
+                     for e, key in zip(self.skill.errors, self._keys))
+
     def W_predicted(self, ref: Mapping[tuple[str, str], float],
                     predicted: Mapping[tuple[str, str], Any]) -> np.ndarray:
         """sum_k e_k^M(t+1) per candidate (Eq. 6.12-6.13): `predicted` maps (object, feature) to the
@@ -386,6 +392,16 @@ def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float) -> 
     if e.control == "decrease":
         return near + t, far - t
     return 1.0 / (far - t), 1.0 / max(near + t, INCREASE_FLOOR)  # increase
+
+
+def success_levels(skill: Skill | BoundSkill, extremes: Extremes,
+                   tolerance: float) -> tuple[float, ...]:
+    """Each error function's success contribution to C_s (see `thresholds`): with
+    `skill.success = "each"` a skill succeeds when every error is at or below its own level."""
+    s = skill.skill if isinstance(skill, BoundSkill) else skill
+    objs = skill.objects if isinstance(skill, BoundSkill) else (None,) * len(s.errors)
+    return tuple(_contributions(e, *extremes.range(e.feature, obj), tolerance)[0]
+                 for e, obj in zip(s.errors, objs))
 
 
 def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float) -> tuple[float, float]:

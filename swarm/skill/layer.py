@@ -50,6 +50,13 @@ Choices where the thesis is open:
   and (-1, 1) every 0.5 s, and "approach the object" covered 0.3 m of 3 m in its 30 s. With a
   longer step the models learn what a held command does over the step and the minimizer
   chooses for that span; a command is held in between.
+- When a skill has succeeded (`success`): the thesis' W <= C_s ("sum", the default) lets one
+  error function's tolerance be spent on another: "decrease angle + decrease distance" of the
+  object has C_s = (0 + t_angle) + (d_min + t_distance), and with the angle near 0 it succeeds
+  t_angle = 0.02 x 2 pi = 0.13 m short of d_min + t_distance. Measured on ctf1, learned skills
+  (seeds 1-3, the approaches started more than 0.45 m from the object): 12 / 12 / 7 ended with
+  the object in the jaws, 38 / 45 / 78 ended 0.4-0.7 m from it (success, the jaws 0.34 m), the
+  rest by the time limit. "each" (ours) asks every error function to be within its own share.
 - In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
   a run is reproducible; the robot may pass a `deadline` in realtime mode.
 """
@@ -62,7 +69,7 @@ from typing import Any
 import numpy as np
 
 from swarm.skill.config import SkillConfig
-from swarm.skill.functions import BoundSkill, Extremes, Percept, Skill, status, thresholds
+from swarm.skill.functions import BoundSkill, Extremes, Percept, Skill, status, success_levels, thresholds
 from swarm.skill.manager import ManagerParams, SkillManager
 from swarm.skill.minimizer import ErrorMinimizer, MinimizerParams
 from swarm.skill.models import ModelManager, ModelParams
@@ -86,13 +93,22 @@ class _Run:
     """One execution of a bound skill: its reference perception, thresholds and start time."""
 
     def __init__(self, action: BoundSkill, ref: Percept, t0: float, c_s: float, c_a: float,
-                 hold: float = 0.0, lost: float = np.inf) -> None:
+                 hold: float = 0.0, lost: float = np.inf,
+                 levels: tuple[float, ...] | None = None) -> None:
         self.action, self.ref, self.t0, self.c_s, self.c_a = action, dict(ref), float(t0), c_s, c_a
+        self.levels = levels
+        """Per error function its success level (`success = "each"`), or None (W <= C_s)."""
         known = all(k in ref for k in action.keys)
-        self.hold = hold if known and action.W(ref, ref) <= c_s else 0.0
+        self.hold = hold if known and self.succeeded(ref) else 0.0
         self.lost = lost
         self.seen = self.t0 if known else -np.inf
         """When the skill's features were last all perceived."""
+
+    def succeeded(self, percept: Percept) -> bool:
+        """The skill's goal holds at `percept` (Eq. 6.5's W <= C_s, or every error at its level)."""
+        if self.levels is None:
+            return self.action.W(self.ref, percept) <= self.c_s
+        return all(e <= lv for e, lv in zip(self.action.errors(self.ref, percept), self.levels))
 
     def status(self, percept: Percept, t: float, time_limit: float) -> str:
         if all(k in percept for k in self.action.keys):
@@ -100,6 +116,8 @@ class _Run:
             if self.c_a == np.inf:  # not calibrated (no extremes yet): only the limits end it
                 return FAILURE if t - self.t0 > time_limit else RUNNING
             s = status(self.action.W(self.ref, percept), self.c_s, self.c_a)
+            if self.levels is not None and s != FAILURE:
+                s = SUCCESS if self.succeeded(percept) else RUNNING
             if s == FAILURE or (s == SUCCESS and t - self.t0 >= self.hold):
                 return s
         elif t - self.seen > self.lost:
@@ -233,7 +251,7 @@ class SkillLayer:
             return None
         action = options[int(rng.integers(len(options)))]
         run = self._run(action, percept, t)
-        if run is None or not run.c_s < action.W(percept, percept) < run.c_a:
+        if run is None or run.succeeded(percept) or not action.W(percept, percept) < run.c_a:
             self._rest_until = t + self.config.rest_seconds
             return None
         return run
@@ -254,7 +272,10 @@ class SkillLayer:
             c_s, c_a = thresholds(action, self.extremes, self.config.tolerance)
         except ValueError:
             return None  # a feature's range is not known yet
-        return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds, self.config.lost_seconds)
+        levels = (success_levels(action, self.extremes, self.config.tolerance)
+                  if self.config.success == "each" else None)
+        return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds, self.config.lost_seconds,
+                    levels)
 
     def pop_new_actions(self) -> list[BoundSkill]:
         """Actions notified since the last call (§6.2.1.3); their index is their place in `actions`."""

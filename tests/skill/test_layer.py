@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import pytest
 
 from swarm.skill.config import SkillConfig
 from swarm.skill.diffdrive import DiffDrive
@@ -152,3 +153,30 @@ def test_a_step_longer_than_the_tick_holds_the_command_and_learns_once_per_step(
         percept = robot.step(motor)
     changed = [k for k in range(1, len(held)) if not np.array_equal(held[k], held[k - 1])]
     assert all(k % 3 == 0 for k in changed)
+
+
+def test_success_each_keeps_one_features_tolerance_from_being_spent_on_another():
+    """Eq. 6.5's W <= C_s (`success = "sum"`) lets the approach succeed with the angle at 0 and the
+    distance short by the angle's tolerance; `success = "each"` asks every error to be in its share."""
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Extremes, Skill, success_levels
+
+    approach = BoundSkill(Skill((ErrorFunction("angle", "decrease"),
+                                 ErrorFunction("distance", "decrease"))), ("object", "object"))
+    extremes = Extremes()
+    extremes.update({("object", "angle"): -np.pi, ("object", "distance"): 0.3})
+    extremes.update({("object", "angle"): np.pi, ("object", "distance"): 5.3})
+    t_angle, t_dist = 0.02 * 2 * np.pi, 0.02 * 5.0
+    assert success_levels(approach, extremes, 0.02) == pytest.approx((t_angle, 0.3 + t_dist))
+    start = {("object", "angle"): 0.5, ("object", "distance"): 3.0}
+    short = {("object", "angle"): 0.0, ("object", "distance"): 0.3 + t_dist + 0.1}
+    there = {("object", "angle"): 0.05, ("object", "distance"): 0.3 + t_dist - 0.01}
+    outcomes = {}
+    for success in ("sum", "each"):
+        layer = SkillLayer(dataclasses.replace(CONFIG, success=success))
+        layer.extremes = extremes
+        layer.actions = [approach]
+        layer.exploit()
+        layer.start(0, start, 0.0)
+        outcomes[success] = [layer._running.status(p, 1.0, 30.0) for p in (start, short, there)]
+    assert outcomes["sum"] == [RUNNING, SUCCESS, SUCCESS]
+    assert outcomes["each"] == [RUNNING, RUNNING, SUCCESS]
