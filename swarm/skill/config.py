@@ -53,6 +53,10 @@ class SkillConfig:
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance
     cannot be spent on another (see swarm/skill/layer.py)."""
+    abort: str = param("calibrated", choices=("calibrated", "start"))
+    """When a running skill aborts. "calibrated": W >= C_a (Eq. 6.5, the thesis). "start" (ours):
+    W >= max(C_a, W at the start + the tolerance's share), so that a skill started beyond C_a
+    (farther from its goal than ever seen) may still bring the error down (see layer.py)."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
     lost_seconds: float = param(1.0, lo=0.0, hi=3600.0)

@@ -57,6 +57,13 @@ Choices where the thesis is open:
   (seeds 1-3, the approaches started more than 0.45 m from the object): 12 / 12 / 7 ended with
   the object in the jaws, 38 / 45 / 78 ended 0.4-0.7 m from it (success, the jaws 0.34 m), the
   rest by the time limit. "each" (ours) asks every error function to be within its own share.
+- A skill started beyond C_a (`abort`): C_a comes from the extremes seen, so where the robot
+  is farther from a goal than it ever was, W >= C_a at the start and every action on that goal
+  aborts at once. Measured on ctf1, learned skills, seed 1 ("each", 0.5-s step): from 1,890 s the
+  robot held the object 4.8 m from the base, at the edge of its range; the actions on the object
+  failed (a held object leaves I_a), those on the base aborted at once, and it stood still for
+  the remaining 3,100 s of the run. "start" (ours) aborts a run at max(C_a, W at its start + the
+  tolerance's share of the ranges); "calibrated" is the thesis' reading.
 - In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
   a run is reproducible; the robot may pass a `deadline` in realtime mode.
 """
@@ -274,6 +281,11 @@ class SkillLayer:
             return None  # a feature's range is not known yet
         levels = (success_levels(action, self.extremes, self.config.tolerance)
                   if self.config.success == "each" else None)
+        if self.config.abort == "start" and all(k in percept for k in action.keys):
+            ranges = [self.extremes.range(e.feature, o)
+                      for e, o in zip(action.skill.errors, action.objects)]
+            margin = self.config.tolerance * sum(hi - lo for lo, hi in ranges)
+            c_a = max(c_a, action.W(percept, percept) + margin)
         return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds, self.config.lost_seconds,
                     levels)
 

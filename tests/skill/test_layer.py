@@ -180,3 +180,28 @@ def test_success_each_keeps_one_features_tolerance_from_being_spent_on_another()
         outcomes[success] = [layer._running.status(p, 1.0, 30.0) for p in (start, short, there)]
     assert outcomes["sum"] == [RUNNING, SUCCESS, SUCCESS]
     assert outcomes["each"] == [RUNNING, RUNNING, SUCCESS]
+
+
+def test_abort_start_lets_a_skill_begun_beyond_c_a_run():
+    """C_a comes from the extremes seen: at the farthest distance ever seen from a base, W >= C_a
+    at the start and "decrease distance" aborts at once (the thesis' `abort = "calibrated"`);
+    with `abort = "start"` it runs, and aborts only if the error grows past where it began."""
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Extremes, Skill
+
+    approach = BoundSkill(Skill((ErrorFunction("distance", "decrease"),)), ("yellow",))
+    extremes = Extremes()
+    for d in (0.2, 4.8):
+        extremes.update({("yellow", "distance"): d})
+    far = {("yellow", "distance"): 4.8}
+    nearer = {("yellow", "distance"): 4.5}
+    farther = {("yellow", "distance"): 4.8 + 0.02 * 4.6 + 0.01}
+    outcomes = {}
+    for abort in ("calibrated", "start"):
+        layer = SkillLayer(dataclasses.replace(CONFIG, abort=abort))
+        layer.extremes = extremes
+        layer.actions = [approach]
+        layer.exploit()
+        layer.start(0, far, 0.0)
+        outcomes[abort] = [layer._running.status(p, 1.0, 30.0) for p in (far, nearer, farther)]
+    assert outcomes["calibrated"] == [FAILURE, RUNNING, FAILURE]
+    assert outcomes["start"] == [RUNNING, RUNNING, FAILURE]
