@@ -13,6 +13,7 @@ import json
 import logging
 import re
 import socket
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +42,20 @@ class SessionSpec:
     """Optional standard Zenoh json5 config file, applied first."""
     connect_timeout: float = 0.0
     """Seconds a client keeps trying to reach its router before giving up (0: one try)."""
+
+
+def client_spec(connect: str | Sequence[str], *, connect_timeout: float,
+                config_file: str | Path | None = None, multicast_scouting: bool = False,
+                listen: Sequence[str] = ()) -> SessionSpec:
+    """The spec of a process that connects to a router: `connect` is one endpoint or several,
+    tried for `connect_timeout` seconds; `config_file` a Zenoh json5 file (a secure-mode
+    credential, bus.zenoh_config or --zenoh-config). One that also listens (`swarm world
+    --listen`, `swarm robot --listen`) is a peer."""
+    return SessionSpec(mode="peer" if listen else "client",
+                       connect=(connect,) if isinstance(connect, str) else tuple(connect),
+                       listen=tuple(listen), multicast_scouting=multicast_scouting,
+                       config_file=None if config_file is None else str(config_file),
+                       connect_timeout=connect_timeout)
 
 
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|ws|unixsock-stream)/.+$")

@@ -31,7 +31,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.bus.node import Node
 from swarm.bus.security import write_credentials
-from swarm.bus.session import SessionSpec, client_endpoint, free_tcp_endpoint
+from swarm.bus.session import client_endpoint, client_spec, free_tcp_endpoint
 from swarm.config import Scenario
 from swarm.errors import BusError, ConfigError
 from swarm.fleet.spawn import Child, swarm_argv
@@ -410,9 +410,9 @@ class Supervisor:
             router_args += ["--zenoh-config", bus.zenoh_config]
         router = self._start_router(router_args, rd / "logs" / "router.log")
         try:
-            node = Node(SessionSpec(mode="client", connect=(client_endpoint(self.listen),),
-                                    multicast_scouting=bus.multicast_scouting, connect_timeout=10.0,
-                                    config_file=str(creds.control["supervisor"]) if creds
+            node = Node(client_spec(client_endpoint(self.listen), connect_timeout=10.0,
+                                    multicast_scouting=bus.multicast_scouting,
+                                    config_file=creds.control["supervisor"] if creds
                                     else bus.zenoh_config), bus.fleet)
         except BaseException:
             router.stop(timeout=3.0)

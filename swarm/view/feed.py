@@ -182,11 +182,10 @@ class LiveFeed(_Feed):
 
     def __init__(self, connect: str, fleet: str, sc: Scenario | None = None,
                  zenoh_config: str | None = None, connect_timeout: float = 5.0):
-        from swarm.bus.session import SessionSpec
+        from swarm.bus.session import client_spec
 
         super().__init__(sc)
-        self.spec = SessionSpec(mode="client", connect=(connect,), connect_timeout=connect_timeout,
-                                config_file=zenoh_config)
+        self.spec = client_spec(connect, connect_timeout=connect_timeout, config_file=zenoh_config)
         self.fleet = fleet
         self._node = None
         self._recognitions: dict[str, dict] = {}
