@@ -22,7 +22,7 @@ from typing import Any
 from swarm.affordance.config import AffordanceConfig
 from swarm.errors import ConfigError
 from swarm.imitation.config import ImitationConfig
-from swarm.motivation.config import MotivationConfig, build_drive
+from swarm.motivation.config import MotivationConfig, check_drive
 from swarm.skill.config import SkillConfig
 from swarm.strategy.config import StrategyConfig
 
@@ -429,7 +429,7 @@ def _check(sc: Scenario) -> None:
         raise ConfigError("world.bases.id: base ids must be unique")
     if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", sc.bus.fleet):
         raise ConfigError(f"bus.fleet: {sc.bus.fleet!r} is not allowed; use letters, digits, _ and -")
-    build_drive(sc.motivation, {b.id: b.value for b in sc.world.bases})  # e.g. goal_base
+    check_drive(sc.motivation, {b.id: b.value for b in sc.world.bases})  # e.g. goal_base
     allowed = ("nearest", "best", *base_ids)
     for r in sc.robots:
         if r.target_base not in allowed:

@@ -32,8 +32,8 @@ from swarm.imitation.imitator import Body, Goal, Imitator, progress_matrix
 from swarm.imitation.recognize import StrategyView, recognize
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Window
+from swarm.preprocess import collect_observation, factored_perception
 from swarm.protocol import Perception, SeenBase, SeenObject, SeenRobot, SelfState
-from swarm.robot.preprocess import collect_observation, factored_perception
 from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
 
 _APPROACH = Skill((ErrorFunction("distance", "decrease"),))

@@ -71,14 +71,13 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from swarm.motivation.config import RESERVE_DELIVERIES as RESERVE_DELIVERIES  # the default reserve
+from swarm.motivation.config import collect_reserve
 from swarm.motivation.preprocess import NO_OBJECT, OwnEvent, PushFeatures, own_events, push_features
 from swarm.protocol import Perception
 
 Memory = Mapping[str, Any]
 """A drive's memory between steps: plain values only (float, int, str, None, tuples of int)."""
-
-RESERVE_DELIVERIES = 1000
-"""Default reserve of `CollectDeliverDrive`: this many best collect-and-deliver cycles."""
 
 
 def _check(name: str, value: float, *, lo: float = -math.inf, lo_open: bool = False,
@@ -213,8 +212,7 @@ class CollectDeliverDrive(Drive):
         object.__setattr__(self, "_values", values)
         _check("collect_reward", self.collect_reward, lo=0.0)
         if self.initial is None:
-            best = max([0.0, *values.values()])
-            object.__setattr__(self, "initial", RESERVE_DELIVERIES * (self.collect_reward + best))
+            object.__setattr__(self, "initial", collect_reserve(self.collect_reward, values.values()))
         super().__post_init__()
 
     def initial_memory(self) -> dict[str, Any]:

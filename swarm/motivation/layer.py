@@ -18,9 +18,10 @@ from typing import Any
 
 import numpy as np
 
+from swarm.motivation.config import THRESHOLD_REWARD
 from swarm.motivation.drives import Drive
 from swarm.motivation.priority import active_drive, prioritisation
-from swarm.motivation.reward import THRESHOLD_REWARD, split_reward
+from swarm.motivation.reward import split_reward
 from swarm.motivation.state import MotivationState
 from swarm.motivation.wellbeing import wellbeing
 from swarm.protocol import Perception

@@ -30,15 +30,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-THRESHOLD_REWARD = 1.0
-"""Default theta_R, per simulated second. The thesis gives no value. What it fixes: theta_RV =
-k * theta_R with 0 < k < 1 (§5.5.3) and theta_RV = 0.01 (§7.2), so theta_R > 0.01. What the
-drives need: the continuous changes must stay below it and the events above it. Eq. 7.2 changes
-mu by 0.01 per step (0.1/s at the 0.1-s control period) and by at most v/100 per step while
-approaching (v <= 0.2 m/s, Tab. 9.2: 0.02/s); the collect/deliver excitation is 0.1/s. The
-smallest event of §8.6.1, 10, in one 0.1-s tick is 100/s. 1/s sits a decade above these rates
-(valid for control periods down to 0.01 s) and two decades below the events (for periods up to 10 s);
-any fall of mu by more than theta_R * Delta t in one step (0.1 at 10 Hz) is a transition."""
+from swarm.motivation.config import THRESHOLD_REWARD as THRESHOLD_REWARD  # the default theta_R
 
 
 def split_reward(mu_prev: ArrayLike, mu: ArrayLike, dt: float, threshold_reward: float,

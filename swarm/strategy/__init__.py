@@ -20,12 +20,29 @@
 
 The layer is pure: no I/O, no clock (durations and times come in as data), randomness only
 from the `numpy.random.Generator` handed in.
+
+Importing the package is cheap: the names below are resolved on first use (PEP 562), so loading a
+scenario (swarm.config, which needs only `swarm.strategy.config`) imports neither the layer nor
+scipy.
 """
 
 from __future__ import annotations
 
-from swarm.strategy.config import StrategyConfig, StrategyError
-from swarm.strategy.sampling import SampleTrigger
-from swarm.strategy.strategy import Strategy
+import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from swarm.strategy.config import StrategyConfig, StrategyError
+    from swarm.strategy.sampling import SampleTrigger
+    from swarm.strategy.strategy import Strategy
+
+_WHERE = {"SampleTrigger": "sampling", "Strategy": "strategy", "StrategyConfig": "config",
+          "StrategyError": "config"}
 
 __all__ = ["SampleTrigger", "Strategy", "StrategyConfig", "StrategyError"]
+
+
+def __getattr__(name: str) -> object:
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"swarm.strategy.{_WHERE[name]}"), name)
+    raise AttributeError(f"module 'swarm.strategy' has no attribute {name!r}")
