@@ -23,7 +23,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 import threading
 import time
 from pathlib import Path
@@ -35,16 +34,13 @@ from swarm.bus.node import Node
 from swarm.config import Scenario
 from swarm.errors import StartupError
 from swarm.protocol import Command, WorldEvent
+from swarm.rundir import RunDir, atomic_write_json
 from swarm.seeding import world_rng
 
 log = logging.getLogger(__name__)
 
 LATENCY_TICKS = 50
 """Commands for perceptions older than this many ticks count in no latency."""
-SNAPSHOT = "world_state.json"
-"""The world's last state snapshot in the run directory (`world.snapshot_every`)."""
-LATENCY_FILE = "latency.json"
-"""Control-loop latency percentiles of the run (`latency_counters`), in the run directory."""
 
 
 class LatencyHistogram:
@@ -221,7 +217,7 @@ class WorldProcess:
     # ------------------------------------------------------------- snapshots
 
     def snapshot_path(self) -> Path | None:
-        return None if self.run_dir is None else Path(self.run_dir) / SNAPSHOT
+        return None if self.run_dir is None else RunDir(self.run_dir).snapshot
 
     def _write_snapshot(self) -> None:
         """The world's state and counters, atomically (temporary file, fsync, rename)."""
@@ -230,13 +226,8 @@ class WorldProcess:
             return
         data = {"format": "swarm.world.state", "version": 1, "sim": self.sim.snapshot(),
                 "delivered": self._delivered, "late": self.late, "deliveries": self.deliveries}
-        tmp = path.with_name(path.name + ".tmp")
         try:
-            with open(tmp, "w") as f:
-                json.dump(data, f, separators=(",", ":"))
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
+            atomic_write_json(path, data, separators=(",", ":"))
         except OSError as e:
             log.error("cannot write the world snapshot %s: %s; the previous one is kept", path, e)
 
@@ -467,15 +458,15 @@ class WorldProcess:
         }
         if self.run_dir is not None:
             try:
-                self.sim.render_png(self.run_dir / "arena.png")
+                self.sim.render_png(RunDir(self.run_dir).arena)
             except Exception:
                 log.exception("rendering the arena failed")
             # wall-clock figures stay out of events.jsonl (a replay compares it): their own file
+            latency = RunDir(self.run_dir).latency
             try:
-                (Path(self.run_dir) / LATENCY_FILE).write_text(json.dumps(
-                    latency_counters(self.latency, self.applied, self.stale)))
+                latency.write_text(json.dumps(latency_counters(self.latency, self.applied, self.stale)))
             except OSError as e:
-                log.error("cannot write %s: %s", LATENCY_FILE, e)
+                log.error("cannot write %s: %s", latency.name, e)
         self._emit(WorldEvent("end", self.sim.tick, self.sim.t, detail=counters))
         return counters
 

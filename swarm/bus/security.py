@@ -37,8 +37,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from swarm.bus.keys import Keys
+from swarm.rundir import RunDir
 
-SECRETS_DIR = "secrets"
 CONTROL = ("supervisor", "monitor")
 """Identities that only watch (the supervisor's own session, and `swarm status`-like tools)."""
 
@@ -137,7 +137,7 @@ def _write_private(path: Path, text: str) -> None:
 def write_credentials(run_dir: Path, fleet: str, robot_ids: list[str], tls: dict[str, str] | None = None
                       ) -> Credentials:
     """Generate the passwords and configs of one run (module docstring); owner-only files."""
-    d = Path(run_dir) / SECRETS_DIR
+    d = RunDir(run_dir).secrets
     d.mkdir(parents=True, exist_ok=True)
     os.chmod(d, 0o700)
     users = ["world", *CONTROL, *(user_of(r) for r in robot_ids)]

@@ -11,6 +11,7 @@ import typer
 
 from swarm.cli.common import ObjectsOpt, check_objects, fail, user_errors, write_report
 from swarm.errors import SwarmError
+from swarm.rundir import SUMMARY, RunDir
 
 app = typer.Typer(no_args_is_help=True, help="Batch runs over seeds and conditions, with reports.")
 
@@ -129,7 +130,7 @@ def experiment_run(
     for r in results:
         if r.status == "failed":
             console.print(f"[red]failed:[/] {r.spec.condition} seed {r.spec.seed} — see "
-                          f"{r.spec.run_dir / 'up.log'}")
+                          f"{RunDir(r.spec.run_dir).up_log}")
     report.build(out_dir)
     _print_report_paths(console, out_dir)
     raise typer.Exit(1 if failed[0] else 0)
@@ -223,7 +224,7 @@ def experiment_robustness(
     check_objects(objects)
     if no_success not in NO_SUCCESS:
         raise fail(f"--no-success: {no_success!r} is not allowed; use {' or '.join(NO_SUCCESS)}")
-    runs = sorted(p for p in (directory / "runs").glob("*/seed-*") if (p / "knowledge").is_dir())
+    runs = sorted(p for p in (directory / "runs").glob("*/seed-*") if RunDir(p).knowledge_dir.is_dir())
     if not runs:
         raise fail(f"{directory}: no finished runs (runs/<condition>/seed-N/knowledge)")
     fractions = tuple(unknown) if unknown else FRACTIONS
@@ -243,7 +244,7 @@ def experiment_robustness(
 
 def _print_report_paths(console, out_dir: Path) -> None:
     console.print("wrote:")
-    for name in ("report.md", "summary.json", "runs.csv", "episodes.csv", "plots"):
+    for name in ("report.md", SUMMARY, "runs.csv", "episodes.csv", "plots"):
         console.print(f"  {out_dir / name}")
 
 

@@ -28,6 +28,7 @@ from swarm.cli.common import (
     user_errors,
 )
 from swarm.errors import SwarmError
+from swarm.rundir import ANIMATION, ARENA, CONFIG, SNAPSHOT, RunDir
 
 UntilExploredOpt = Annotated[bool, typer.Option(
     help="Stop when every robot says it is done: each explorer has tried every object it can reach "
@@ -94,11 +95,12 @@ def up(
     sc = load_scenario(config, seed, realtime)
     seed_v = sc.scenario.seed
     rd = run_dir or Path("runs") / f"{sc.scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
-    if (rd / "events.jsonl").exists():
-        raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
+    files = RunDir(rd)
+    if files.holds_run():
+        raise SwarmError(f"--run-dir {rd} already holds a run ({files.events.name}); pick a new directory")
     try:
         rd.mkdir(parents=True, exist_ok=True)
-        (rd / "logs").mkdir(exist_ok=True)
+        files.logs.mkdir(exist_ok=True)
     except OSError as e:
         raise SwarmError(f"--run-dir {rd}: cannot create it ({e.strerror})") from None
     if engine == "inproc":
@@ -126,9 +128,9 @@ def up(
         finally:
             for sig, h in old.items():
                 signal.signal(sig, h)
-        _print_summary(Console(soft_wrap=True), _json.loads((rd / "summary.json").read_text()))
+        _print_summary(Console(soft_wrap=True), _json.loads(files.summary.read_text()))
         raise typer.Exit(128 + got[0] if got else 0)
-    logging.basicConfig(filename=rd / "logs" / "supervisor.log", level=logging.INFO,
+    logging.basicConfig(filename=files.log("supervisor"), level=logging.INFO,
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
@@ -179,7 +181,7 @@ def demo(
     sim_seconds: Annotated[float, typer.Option(help="Simulated seconds.")] = 900.0,
     run_dir: Annotated[Path | None, typer.Option(
         help="Where to write the run (default: runs/demo-<time>).")] = None,
-    gif: Annotated[bool, typer.Option(help="Draw the run as an animated GIF (run.gif).")] = True,
+    gif: Annotated[bool, typer.Option(help=f"Draw the run as an animated GIF ({ANIMATION}).")] = True,
     view: Annotated[bool, typer.Option(help="Serve the live view of the run (swarm view).")] = True,
     port: Annotated[int, typer.Option(help="Port of the live view.")] = 8080,
 ) -> None:
@@ -203,10 +205,11 @@ def demo(
                          "run from the repository")
     sc = load_scenario(found, seed, False)
     rd = run_dir or Path("runs") / f"demo-{time.strftime('%Y%m%d-%H%M%S')}"
-    if (rd / "events.jsonl").exists():
-        raise SwarmError(f"--run-dir {rd} already holds a run (events.jsonl); pick a new directory")
+    files = RunDir(rd)
+    if files.holds_run():
+        raise SwarmError(f"--run-dir {rd} already holds a run ({files.events.name}); pick a new directory")
     try:
-        (rd / "logs").mkdir(parents=True, exist_ok=True)
+        files.logs.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise SwarmError(f"--run-dir {rd}: cannot create it ({e.strerror})") from None
     console = Console(soft_wrap=True)
@@ -236,13 +239,13 @@ def demo(
             server.should_exit = True
     data = what_was_learned(rd)
     render(data, console)
-    (rd / "learned.json").write_text(_json.dumps(data, indent=1))
+    files.learned.write_text(_json.dumps(data, indent=1))
     if gif:
         from swarm.fleet.replay import animate
 
-        n = animate(rd, rd / "run.gif", max_frames=150)
-        console.print(f"animation: {rd / 'run.gif'} ({n} frames)")
-    summary = _json.loads((rd / "summary.json").read_text())
+        n = animate(rd, files.animation, max_frames=150)
+        console.print(f"animation: {files.animation} ({n} frames)")
+    summary = _json.loads(files.summary.read_text())
     console.print(f"run directory: {rd} ({summary['sim_seconds']:.0f} simulated s in "
                   f"{summary['wall_seconds']:.0f} wall s); `swarm view {rd}` plays it again, "
                   f"`swarm imitation {rd}` shows what each robot recognised of the others")
@@ -284,7 +287,7 @@ def view(
     fleet: Annotated[str | None, typer.Option(
         help="Fleet name (bus.fleet); default: the config's, or the only fleet found.")] = None,
     config: Annotated[Path | None, typer.Option(
-        help="The live fleet's scenario (or its run's config.toml): arena and bases to draw.")]
+        help=f"The live fleet's scenario (or its run's {CONFIG}): arena and bases to draw.")]
     = None,
     host: Annotated[str, typer.Option(help="Address to serve the page on.")] = "127.0.0.1",
     port: Annotated[int, typer.Option(min=1, max=65535, help="Port to serve the page on.")] = 8080,
@@ -366,7 +369,7 @@ def replay(
         target = out or run_dir / "replay"
         rc, diff = rerun(run_dir, target)
         if rc != 0:
-            raise SwarmError(f"the re-run failed (exit code {rc}); see {target / 'logs'}")
+            raise SwarmError(f"the re-run failed (exit code {rc}); see {RunDir(target).logs}")
         if diff is None:
             console.print(f"replay matches: every event of {run_dir} happened again ({target})")
         else:
@@ -452,11 +455,11 @@ def world(
     until_explored: UntilExploredOpt = False,
     realtime: Annotated[bool, typer.Option(help="Step at wall-clock pace.")] = False,
     run_dir: Annotated[Path | None, typer.Option(
-        help="Where to write arena.png and the state snapshots (world_state.json).")] = None,
+        help=f"Where to write {ARENA} and the state snapshots ({SNAPSHOT}).")] = None,
     resume_tick: Annotated[int | None, typer.Option(
-        min=0, help="Go on from RUN_DIR/world_state.json with the clock at this tick (a restart).")] = None,
+        min=0, help=f"Go on from RUN_DIR/{SNAPSHOT} with the clock at this tick (a restart).")] = None,
     resume: Annotated[bool, typer.Option(
-        help="Go on from RUN_DIR/world_state.json at its own tick when there is one, else start "
+        help=f"Go on from RUN_DIR/{SNAPSHOT} at its own tick when there is one, else start "
              "afresh (a world restarted by docker compose).")] = False,
     zenoh_config: ZenohCfgOpt = None,
     connect_timeout: ConnectTimeoutOpt = 5.0,
@@ -480,7 +483,7 @@ def world(
     _stop_on_signals(on_signal)
     sc = load_scenario(config, seed, realtime)
     if resume_tick is not None and run_dir is None:
-        raise SwarmError("--resume-tick needs --run-dir (where world_state.json is) and a tick >= 0")
+        raise SwarmError(f"--resume-tick needs --run-dir (where {SNAPSHOT} is) and a tick >= 0")
     if run_dir is not None:
         try:
             run_dir.mkdir(parents=True, exist_ok=True)
@@ -488,8 +491,8 @@ def world(
             raise SwarmError(f"--run-dir {run_dir}: cannot create it ({e.strerror})") from None
     if resume:
         if run_dir is None:
-            raise SwarmError("--resume needs --run-dir (where world_state.json is)")
-        if resume_tick is None and (run_dir / "world_state.json").exists():
+            raise SwarmError(f"--resume needs --run-dir (where {SNAPSHOT} is)")
+        if resume_tick is None and RunDir(run_dir).snapshot.exists():
             resume_tick = 0  # the snapshot's own tick (the clock never goes back)
     with Node(_bus_spec(sc, connect, listen, zenoh_config, connect_timeout),
               sc.bus.fleet) as node:

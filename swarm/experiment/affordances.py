@@ -32,6 +32,7 @@ from swarm.affordance.network import AffordanceNetwork, learn_network
 from swarm.affordance.table import AffordanceTable
 from swarm.errors import SwarmError
 from swarm.experiment.recognition import knowledge_sections
+from swarm.rundir import RunDir, csv_text
 
 ETAS = (0.1, 0.25, 0.5, 0.75, 0.9)
 """The eta values of Tab. 9.6."""
@@ -109,7 +110,7 @@ def aggregate(out_dir: Path, robot: str, etas: Sequence[float] = ETAS, objects: 
     robot's network; means with 95 % intervals over the seeds, and how often each edge came out."""
     from swarm.experiment.stats import mean_ci
 
-    runs = sorted(p for p in (Path(out_dir) / "runs").glob("*/seed-*") if (p / "knowledge").is_dir())
+    runs = sorted(p for p in (Path(out_dir) / "runs").glob("*/seed-*") if RunDir(p).knowledge_dir.is_dir())
     if not runs:
         raise SwarmError(f"{out_dir}: no finished runs (runs/<condition>/seed-N/knowledge)")
     per_run = []
@@ -208,14 +209,13 @@ def report(result: dict, header: str = "") -> tuple[str, str]:
             none = sum(1 for pr in result["runs"] if r in pr["edges"] and not pr["edges"][r])
             cells = ", ".join(f"{e.replace('>', ' → ')} ({k})" for e, k in count.most_common()) or "none"
             lines.append(f"| {r} | {cells} | {none} |")
-    csv = ["condition,seed,robot,objects,rows_me,rows_other,shared,d_struct,d_param,"
-           + ",".join(f"d_an_{e:g}" for e in etas) + ",edges_me,edges_other"]
+    csv_rows = [["condition", "seed", "robot", "objects", "rows_me", "rows_other", "shared", "d_struct",
+                 "d_param", *(f"d_an_{e:g}" for e in etas), "edges_me", "edges_other"]]
     for pr in result["runs"]:
         for r, d in sorted(pr["distances"].items()):
             rows = pr.get("rows", {})
             em, eo = pr.get("edges", {}).get(me, []), pr.get("edges", {}).get(r, [])
-            csv.append(f"{pr['condition']},{pr['seed']},{r},{objects},{rows.get(me, '')},{rows.get(r, '')},"
-                       f"{d['shared']},{d['d_struct']:.6g},{d['d_param']:.6g},"
-                       + ",".join(f"{d['d_an'][float(e)]:.6g}" for e in etas)
-                       + f",{';'.join(em)},{';'.join(eo)}")
-    return "\n".join(lines) + "\n", "\n".join(csv) + "\n"
+            csv_rows.append([pr["condition"], pr["seed"], r, objects, rows.get(me, ""), rows.get(r, ""),
+                             d["shared"], f"{d['d_struct']:.6g}", f"{d['d_param']:.6g}",
+                             *(f"{d['d_an'][float(e)]:.6g}" for e in etas), ";".join(em), ";".join(eo)])
+    return "\n".join(lines) + "\n", csv_text(csv_rows)

@@ -20,6 +20,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.experiment import runner, spec
 from swarm.fleet.bench import scale_scenario
+from swarm.rundir import RunDir
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
@@ -63,8 +64,8 @@ def bench_experiment(sim_seconds: float = 120.0, configs: Path = CONFIGS,
                 bad = [r for r in results if r.status != "ok"]
                 if bad:
                     raise RuntimeError(f"benchmark run {name} ({engine}) failed: see "
-                                       f"{bad[0].spec.run_dir / 'up.log'}")
-                walls = [json.loads((r.spec.run_dir / "summary.json").read_text())["wall_seconds"]
+                                       f"{RunDir(bad[0].spec.run_dir).up_log}")
+                walls = [json.loads(RunDir(r.spec.run_dir).summary.read_text())["wall_seconds"]
                          for r in results]
                 own = sum(walls) / len(walls)
                 rows.append({"fleet": name, "engine": engine, "robots": len(sc.robots),

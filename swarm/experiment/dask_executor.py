@@ -35,6 +35,7 @@ from pathlib import Path
 from swarm.experiment import runner
 from swarm.experiment.runner import RunResult, RunSpec, is_finished
 from swarm.experiment.spec import Experiment
+from swarm.rundir import RunDir
 
 
 def _pack(run_dir: Path) -> bytes:
@@ -119,7 +120,7 @@ def run_experiment(exp: Experiment, out: Path, jobs: int,
                     _unpack(got["archive"], rs.run_dir)
                 status = "ok" if got["status"] == "ok" and is_finished(rs.run_dir) else "failed"
                 if status == "failed":  # its paths are the client's now
-                    failed = rs.run_dir / "failed.json"
+                    failed = RunDir(rs.run_dir).failed
                     rec = json.loads(failed.read_text()) if failed.exists() else {}
                     runner.record_failure(rs, rec.get("exit_code", -1), rec.get(
                         "last_line", "the run did not finish on its worker"))

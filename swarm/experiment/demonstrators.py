@@ -20,6 +20,7 @@ from swarm.errors import SwarmError
 from swarm.experiment.recognition import knowledge_sections
 from swarm.experiment.runner import is_finished
 from swarm.experiment.stats import Estimate, mean_ci
+from swarm.rundir import RunDir, csv_text
 
 KEYS = ("imported", "alike_imports", "alike_imitatees")
 
@@ -68,7 +69,7 @@ def aggregate(out_dir: Path) -> dict:
         body = bodies(sc)
         runs = []
         for rd in sorted((Path(out_dir) / "runs" / cond).glob("seed-*")):
-            if (rd / "knowledge").is_dir() and is_finished(rd):
+            if RunDir(rd).knowledge_dir.is_dir() and is_finished(rd):
                 runs.append({"seed": int(rd.name.split("-")[1]), **run_shares(rd, body)})
         result["conditions"][cond] = {
             "chance": chance(body), "runs": runs,
@@ -87,11 +88,11 @@ def report(result: dict, header: str = "") -> tuple[str, str]:
               "| condition | runs | imported episodes per run | from alike robots | alike imitatee "
               "| chance |",
               "|---|---|---|---|---|---|"]
-    csv = ["condition,seed,imported,alike_imports,alike_imitatees"]
+    rows = [["condition", "seed", "imported", "alike_imports", "alike_imitatees"]]
     for cond, c in result["conditions"].items():
         m: dict[str, Estimate] = c["mean"]
         lines.append(f"| {cond} | {len(c['runs'])} | {m['imported'].text(3)} | "
                      f"{m['alike_imports'].text(2)} | {m['alike_imitatees'].text(2)} | {c['chance']:.2f} |")
-        csv += [f"{cond},{r['seed']},{r['imported']:g},{r['alike_imports']:.4g},{r['alike_imitatees']:.4g}"
-                for r in c["runs"]]
-    return "\n".join(lines) + "\n", "\n".join(csv) + "\n"
+        rows += [[cond, r["seed"], f"{r['imported']:g}", f"{r['alike_imports']:.4g}",
+                  f"{r['alike_imitatees']:.4g}"] for r in c["runs"]]
+    return "\n".join(lines) + "\n", csv_text(rows)

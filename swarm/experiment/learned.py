@@ -20,6 +20,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.errors import SwarmError
 from swarm.experiment.recognition import knowledge_sections
+from swarm.rundir import BadLine, RunDir, read_jsonl
 
 STATUS_KEYS = {"regions": "regions", "experience": "experience", "episodes": "episodes",
                "imitation_attempts": "watched stretches", "imitation_traces": "traces recognised",
@@ -30,15 +31,10 @@ STATUS_KEYS = {"regions": "regions", "experience": "experience", "episodes": "ep
 def _jsonl(path: Path) -> list[dict]:
     if not path.is_file():
         raise SwarmError(f"{path.parent}: no {path.name}; give the run directory of a `swarm up`")
-    out = []
-    with path.open() as f:
-        for n, line in enumerate(f, 1):
-            if line.strip():
-                try:
-                    out.append(json.loads(line))
-                except json.JSONDecodeError:
-                    raise SwarmError(f"{path}:{n}: not a JSON line") from None
-    return out
+    try:
+        return read_jsonl(path, strict=True)
+    except BadLine as e:
+        raise SwarmError(str(e)) from None
 
 
 def what_was_learned(run_dir: Path, bins: int = 6) -> dict:
@@ -46,16 +42,17 @@ def what_was_learned(run_dir: Path, bins: int = 6) -> dict:
     run_dir = Path(run_dir)
     if bins < 1:
         raise SwarmError(f"--bins: {bins} is out of range; use a positive integer")
-    cfg = run_dir / "config.toml"
+    rd = RunDir(run_dir)
+    cfg = rd.config
     if not cfg.is_file():
-        raise SwarmError(f"{run_dir}: no config.toml; give the run directory of a `swarm up`")
+        raise SwarmError(f"{run_dir}: no {cfg.name}; give the run directory of a `swarm up`")
     sc = cfgmod.load(cfg)
     bases = [b.id for b in sc.world.bases]
     best = max(sc.world.bases, key=lambda b: b.value).id if bases else None
-    events = _jsonl(run_dir / "events.jsonl")
+    events = _jsonl(rd.events)
     deliveries = [e for e in events if e.get("kind") == "delivered"]
     end = max([e.get("t", 0.0) for e in events] or [0.0])
-    summary = run_dir / "summary.json"
+    summary = rd.summary
     if summary.is_file():
         end = max(end, float(json.loads(summary.read_text()).get("sim_seconds") or 0.0))
     width = end / bins if end > 0 else 1.0
@@ -67,7 +64,7 @@ def what_was_learned(run_dir: Path, bins: int = 6) -> dict:
         per_span[i][e["base"]] += 1
         per_robot[e["robot"]].append(e["base"])
     last: dict[str, dict] = {}
-    for s in _jsonl(run_dir / "status.jsonl"):
+    for s in _jsonl(rd.status):
         last[s["id"]] = s
     try:
         imitation = knowledge_sections(run_dir, "imitation")

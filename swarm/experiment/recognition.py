@@ -13,15 +13,17 @@ import json
 from pathlib import Path
 
 from swarm.errors import SwarmError
+from swarm.rundir import RunDir
 
 
 def knowledge_sections(run_dir: Path, key: str) -> dict[str, object]:
     """`controller[key]` of every robot's knowledge checkpoint in the run that has it, by robot id."""
-    kdir = Path(run_dir) / "knowledge"
-    if not kdir.is_dir():
-        raise SwarmError(f"{run_dir}: no knowledge/ directory; give the run directory of a `swarm up`")
+    rd = RunDir(run_dir)
+    if not rd.knowledge_dir.is_dir():
+        raise SwarmError(f"{run_dir}: no {rd.knowledge_dir.name}/ directory; give the run directory of a "
+                         "`swarm up`")
     out = {}
-    for f in sorted(kdir.glob("*.json")):
+    for f in rd.checkpoints():
         try:
             data = json.loads(f.read_text())
         except (OSError, json.JSONDecodeError) as e:

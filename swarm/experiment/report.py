@@ -19,7 +19,7 @@ from swarm.errors import ConfigError
 from swarm.experiment import metrics, plots
 from swarm.experiment.runner import is_finished, run_path
 from swarm.experiment.stats import Comparison, Estimate, mean_ci, welch
-from swarm.fleet.summary import read_jsonl
+from swarm.rundir import SUMMARY, RunDir, read_jsonl
 
 # per-run scalar metrics compared between conditions: key, name, which metric asks for it
 SCALARS = [
@@ -68,11 +68,12 @@ def collect(out: Path) -> dict:
         c = {"scenario": sc, "bases": bases, "runs": [], "failed": [], "missing": []}
         for seed in rec["seeds"]:
             rd = run_path(out, cond, seed)
+            files = RunDir(rd)
             if is_finished(rd):
-                summ = json.loads((rd / "summary.json").read_text())
+                summ = json.loads(files.summary.read_text())
                 robots = list(summ["deliveries"]["per_robot"])
-                statuses = read_jsonl(rd / "status.jsonl")
-                events = read_jsonl(rd / "events.jsonl")
+                statuses = read_jsonl(files.status)
+                events = read_jsonl(files.events)
                 eps = metrics.episodes(events, values, robots, statuses, task_start(sc, robots))
                 totals = metrics.run_totals(eps, bases, robots, summ["sim_seconds"], values)
                 for key in metrics.STATUS_KEYS:  # at the end of the run, mean over robots
@@ -94,8 +95,8 @@ def collect(out: Path) -> dict:
                 c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
                                   "totals": totals, "per_index": metrics.per_index(eps, bases),
                                   "short": short})
-            elif (rd / "failed.json").exists():
-                c["failed"].append({"seed": seed, **json.loads((rd / "failed.json").read_text())})
+            elif files.failed.exists():
+                c["failed"].append({"seed": seed, **json.loads(files.failed.read_text())})
             else:
                 c["missing"].append(seed)
         data["conditions"][cond] = c
@@ -238,7 +239,7 @@ def build(out: Path) -> dict:
                 missing_data.append(m)
     summary["plots"] = {m: str(p.relative_to(out)) for m, p in made}
     summary["plots_without_data"] = missing_data
-    (out / "summary.json").write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
+    (out / SUMMARY).write_text(json.dumps(_clean(summary), indent=2, allow_nan=False))
     (out / "report.md").write_text(_markdown(rec, conds, summary, sentences, made, out, k,
                                              missing_data))
     return summary
@@ -261,7 +262,7 @@ def _skill_map(out: Path, conds: dict, path: Path) -> Path | None:
 
     for cond, c in conds.items():
         for r in sorted(c["runs"], key=lambda r: r["seed"]):
-            for knowledge in sorted((out / "runs" / cond / f"seed-{r['seed']}" / "knowledge").glob("*.json")):
+            for knowledge in RunDir(run_path(out, cond, r["seed"])).checkpoints():
                 drawn = skill_map(knowledge, path)
                 if drawn:
                     return drawn
@@ -273,7 +274,7 @@ def _models(out: Path, conds: dict, path: Path) -> Path | None:
     from swarm.experiment.skill_map import model_plot, model_shares
 
     files = [f for cond, c in conds.items() for r in c["runs"]
-             for f in [out / "runs" / cond / f"seed-{r['seed']}" / "status.jsonl"] if f.exists()]
+             for f in [RunDir(run_path(out, cond, r["seed"])).status] if f.exists()]
     shares = model_shares(files)
     return model_plot(shares, path) if shares else None
 

@@ -58,6 +58,7 @@ from swarm.errors import SwarmError
 from swarm.experiment.affordances import tables
 from swarm.experiment.stats import mean_ci
 from swarm.protocol import SeenObject
+from swarm.rundir import RunDir
 
 FRACTIONS = (0.0, 0.1, 0.2, 0.35)
 """The unknown fractions of Fig. 9.16."""
@@ -175,7 +176,7 @@ def object_clusters(run_dir: Path, me: str) -> list[list[int]] | None:
     """§9.7.4's clusters of the objects `me` saw (their properties in its knowledge), or None."""
     import json
 
-    f = Path(run_dir) / "knowledge" / f"{me}.json"
+    f = RunDir(run_dir).knowledge(me)
     objs = ((json.loads(f.read_text()).get("controller") or {}).get("objects")) if f.exists() else None
     if not objs:
         return None

@@ -34,6 +34,7 @@ from swarm import config as cfgmod
 from swarm.bus.session import free_tcp_endpoint
 from swarm.experiment.spec import Experiment
 from swarm.fleet.spawn import PARENT_ENV, THREAD_ENV
+from swarm.rundir import RunDir
 
 
 @dataclass(frozen=True)
@@ -62,7 +63,7 @@ def run_path(out: Path, condition: str, seed: int) -> Path:
 def is_finished(run_dir: Path) -> bool:
     """Whether the run directory holds a completed run."""
     try:
-        return bool(json.loads((run_dir / "summary.json").read_text()).get("completed"))
+        return bool(json.loads(RunDir(run_dir).summary.read_text()).get("completed"))
     except (FileNotFoundError, json.JSONDecodeError):
         return False
 
@@ -178,11 +179,12 @@ def run_one(exp: Experiment, rs: RunSpec, engine: str | None = None) -> RunResul
     # waits for the run
     env = {**os.environ, **THREAD_ENV, PARENT_ENV: str(os.getpid())}
     t0 = time.monotonic()
+    up_log = RunDir(rs.run_dir).up_log
     for attempt in range(2):  # a free port can be taken between probing and binding
-        with open(rs.run_dir / "up.log", "w") as log:
+        with open(up_log, "w") as log:
             proc = subprocess.run(_up_argv(exp, rs, engine), stdout=log, stderr=subprocess.STDOUT,
                                   stdin=subprocess.DEVNULL, env=env)
-        text = (rs.run_dir / "up.log").read_text()
+        text = up_log.read_text()
         if proc.returncode == 2 and "address already in use" in text and attempt == 0:
             continue
         break
@@ -196,10 +198,10 @@ def run_one(exp: Experiment, rs: RunSpec, engine: str | None = None) -> RunResul
 
 def record_failure(rs: RunSpec, exit_code: int, last_line: str) -> None:
     """The run's `failed.json`: what the report lists and the next `run` retries."""
-    (rs.run_dir / "failed.json").write_text(json.dumps({
+    rd = RunDir(rs.run_dir)
+    rd.failed.write_text(json.dumps({
         "condition": rs.condition, "seed": rs.seed, "exit_code": exit_code,
-        "last_line": last_line, "log": str(rs.run_dir / "up.log"),
-        "logs": str(rs.run_dir / "logs")}, indent=2))
+        "last_line": last_line, "log": str(rd.up_log), "logs": str(rd.logs)}, indent=2))
 
 
 def plan(exp: Experiment, out: Path, conditions: Sequence[str] | None = None,

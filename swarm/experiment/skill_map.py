@@ -19,6 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from swarm.rundir import read_jsonl  # noqa: E402
 from swarm.skill.layer import SkillLayer  # noqa: E402
 
 SKILL = "decrease angle(object)"
@@ -77,9 +78,8 @@ def model_shares(status_files: list[Path], features: tuple[str, ...] = ("angle",
     per_run: dict[str, list[dict[int, list[float]]]] = {f: [] for f in features}
     for path in status_files:
         bins: dict[str, dict[int, list[float]]] = {f: {} for f in features}
-        for line in Path(path).read_text().splitlines():
+        for row in read_jsonl(path):
             try:
-                row = json.loads(line)
                 t, extra = float(row["t"]), row.get("extra") or {}
             except (ValueError, KeyError, TypeError):
                 continue

@@ -20,6 +20,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.config import ObjectConfig, Scenario
 from swarm.fleet.supervisor import Supervisor
+from swarm.rundir import RunDir
 
 _TICKS_PER_S = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
@@ -71,7 +72,7 @@ class _Sampler:
 
         while not self._done.wait(self.every):
             try:
-                procs = json.loads((self.run_dir / "processes.json").read_text())
+                procs = json.loads(RunDir(self.run_dir).processes.read_text())
             except (OSError, ValueError):
                 continue
             tick = self.sup.tick

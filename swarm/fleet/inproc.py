@@ -21,7 +21,6 @@ world's snapshot for a resume, the bus' latency figures.
 
 from __future__ import annotations
 
-import json
 import threading
 import time
 from collections.abc import Callable
@@ -35,6 +34,7 @@ from swarm.config import Scenario
 from swarm.protocol import Command, Perception, RobotStatus, WorldEvent
 from swarm.robot import checkpoint
 from swarm.robot.core import Robot
+from swarm.rundir import RunDir, append_jsonl, atomic_write_json
 from swarm.seeding import world_rng
 
 _NONE = Command(tick=-1)
@@ -70,23 +70,24 @@ class _Files:
         from swarm.fleet.supervisor import event_record, status_record, truth_record
 
         self.dir = run_dir
+        self.paths = paths = RunDir(run_dir)
         self.event_record, self.status_record, self.truth_record = (
             event_record, status_record, truth_record)
         run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "logs").mkdir(exist_ok=True)
+        paths.logs.mkdir(exist_ok=True)
         resolved = cfgmod.merge(cfgmod.to_dict(scenario), {"scenario": {"seed": seed}})
-        (run_dir / "config.toml").write_text(cfgmod.dumps_toml(resolved))
-        self.events: IO[str] = open(run_dir / "events.jsonl", "a")  # noqa: SIM115 (close())
-        self.status: IO[str] = open(run_dir / "status.jsonl", "a")  # noqa: SIM115
-        self.truth: IO[str] = open(run_dir / "truth.jsonl", "a")  # noqa: SIM115
+        paths.config.write_text(cfgmod.dumps_toml(resolved))
+        self.events: IO[str] = open(paths.events, "a")  # noqa: SIM115 (close())
+        self.status: IO[str] = open(paths.status, "a")  # noqa: SIM115
+        self.truth: IO[str] = open(paths.truth, "a")  # noqa: SIM115
 
     def event(self, ev: WorldEvent) -> None:
-        self.events.write(json.dumps(self.event_record(WorldEvent(
-            ev.kind, ev.tick, ev.t, ev.robot, ev.object, ev.base, time.time(), ev.detail))) + "\n")
-        self.events.flush()  # as the supervisor: a reader sees each event as it happens
+        # flushed as the supervisor does: a reader sees each event as it happens
+        append_jsonl(self.events, self.event_record(WorldEvent(
+            ev.kind, ev.tick, ev.t, ev.robot, ev.object, ev.base, time.time(), ev.detail)), flush=True)
 
     def robot_status(self, st: RobotStatus) -> None:
-        self.status.write(json.dumps(self.status_record(st)) + "\n")
+        append_jsonl(self.status, self.status_record(st))
 
     def close(self) -> None:
         for f in (self.events, self.status, self.truth):
@@ -155,7 +156,7 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
         raise ValueError("give sim_seconds, episodes or until_explored")
     out = InprocRun(robots={})
     files = _Files(Path(run_dir), scenario, seed) if run_dir is not None else None
-    ckpt = {rid: checkpoint.path_for(run_dir, rid) for rid in scenario.robot_ids} if files else {}
+    ckpt = {rid: files.paths.knowledge(rid) for rid in scenario.robot_ids} if files else {}
     truth_every = scenario.world.truth_every
     wall0 = time.monotonic()
     loop: Lockstep | None = None
@@ -197,8 +198,8 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
                 if files:
                     files.event(ev)
             if files and sim.tick % truth_every == 0:
-                files.truth.write(json.dumps(files.truth_record(sim.truth())) + "\n")
-                files.truth.flush()  # followed live by `swarm view RUN_DIR --follow`, `swarm demo`
+                # flushed: followed live by `swarm view RUN_DIR --follow`, `swarm demo`
+                append_jsonl(files.truth, files.truth_record(sim.truth()), flush=True)
                 files.status.flush()
             out.ticks, out.sim_seconds = sim.tick, sim.t
             if on_tick is not None and on_tick(out, percs):
@@ -207,7 +208,7 @@ def run(scenario: Scenario, seed: int, sim_seconds: float | None = None,
             for rid, robot in out.robots.items():
                 checkpoint.save_knowledge(robot, ckpt[rid])
             try:
-                sim.render_png(files.dir / "arena.png")
+                sim.render_png(files.paths.arena)
             except Exception:  # noqa: BLE001 (a picture must not fail the run)
                 pass
             counters = {"ticks": float(sim.tick), "sim_seconds": sim.t, "late": 0.0,
@@ -253,12 +254,6 @@ def _write_summary(rd: Path, scenario: Scenario, seed: int, out: InprocRun, wall
                              "duplicate_cmds": 0, "robots": dict.fromkeys(ids, 0)},
         "restarts": dict.fromkeys(ids, 0), "router_restarts": 0, "hangs": dict.fromkeys(ids, 0),
         "latency_ms": {}, "world_restarts": 0, "exit_codes": {}, "router": None,
-        "files": {"config": str(rd / "config.toml"), "events": str(rd / "events.jsonl"),
-                  "status": str(rd / "status.jsonl"), "truth": str(rd / "truth.jsonl"),
-                  "summary": str(rd / "summary.json"),
-                  **({"arena": str(rd / "arena.png")} if (rd / "arena.png").exists() else {}),
-                  "logs": str(rd / "logs")},
+        "files": RunDir(rd).files(),
     }
-    tmp = rd / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    tmp.replace(rd / "summary.json")
+    atomic_write_json(RunDir(rd).summary, summary, indent=2)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from swarm import config as cfgmod
 from swarm.errors import SwarmError
-from swarm.fleet.summary import read_jsonl
+from swarm.rundir import BadLine, RunDir, read_jsonl
 
 IGNORED = ("wall",)
 """Event fields that are not part of what happened (the wall clock)."""
@@ -49,14 +49,11 @@ class Difference:
 def read_events(path: Path) -> list[dict]:
     if not path.exists():
         raise SwarmError(f"{path}: no such file; give the run directory of a `swarm up`")
-    out = []
-    for n, line in enumerate(path.read_text().splitlines(), 1):
-        try:
-            ev = json.loads(line)
-        except json.JSONDecodeError:
-            raise SwarmError(f"{path}:{n}: not a JSON line") from None
-        out.append({k: v for k, v in ev.items() if k not in IGNORED})
-    return out
+    try:
+        events = read_jsonl(path, strict=True)
+    except BadLine as e:
+        raise SwarmError(str(e)) from None
+    return [{k: v for k, v in ev.items() if k not in IGNORED} for ev in events]
 
 
 def first_difference(recorded: list[dict], replayed: list[dict]) -> Difference | None:
@@ -74,11 +71,12 @@ def first_difference(recorded: list[dict], replayed: list[dict]) -> Difference |
 def recorded_run(run_dir: Path) -> tuple[cfgmod.Scenario, dict]:
     """The resolved scenario and summary of a finished run; SwarmError if it cannot be replayed."""
     run_dir = Path(run_dir)
-    for name in ("config.toml", "summary.json", "events.jsonl"):
-        if not (run_dir / name).exists():
-            raise SwarmError(f"{run_dir}: no {name}; give the directory of a finished `swarm up` run")
-    sc = cfgmod.load(run_dir / "config.toml")
-    summary = json.loads((run_dir / "summary.json").read_text())
+    rd = RunDir(run_dir)
+    for path in (rd.config, rd.summary, rd.events):
+        if not path.exists():
+            raise SwarmError(f"{run_dir}: no {path.name}; give the directory of a finished `swarm up` run")
+    sc = cfgmod.load(rd.config)
+    summary = json.loads(rd.summary.read_text())
     if sc.world.clock != "lockstep":
         raise SwarmError(f"{run_dir}: a {sc.world.clock} run cannot be replayed; only lockstep runs are "
                          "reproducible")
@@ -90,13 +88,14 @@ def rerun(run_dir: Path, out: Path, listen: str | None = None) -> tuple[int, Dif
     from swarm.fleet.supervisor import Supervisor
 
     sc, summary = recorded_run(run_dir)
-    if (out / "events.jsonl").exists():
-        raise SwarmError(f"--out {out} already holds a run (events.jsonl); pick a new directory")
-    (out / "logs").mkdir(parents=True, exist_ok=True)
+    new = RunDir(out)
+    if new.holds_run():
+        raise SwarmError(f"--out {out} already holds a run ({new.events.name}); pick a new directory")
+    new.logs.mkdir(parents=True, exist_ok=True)
     code = Supervisor(sc, out, seed=sc.scenario.seed, sim_seconds=float(summary["sim_seconds"]),
                       listen=listen).run()
-    recorded = read_events(Path(run_dir) / "events.jsonl")
-    return code, first_difference(recorded, read_events(out / "events.jsonl"))
+    recorded = read_events(RunDir(run_dir).events)
+    return code, first_difference(recorded, read_events(new.events))
 
 
 def read_truth(path: Path) -> list[dict]:
@@ -123,8 +122,9 @@ def animate(run_dir: Path, gif: Path, max_frames: int = 200, fps: int = 10) -> i
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle, Rectangle
 
-    sc = cfgmod.load(Path(run_dir) / "config.toml")
-    truth = read_truth(Path(run_dir) / "truth.jsonl")
+    rd = RunDir(run_dir)
+    sc = cfgmod.load(rd.config)
+    truth = read_truth(rd.truth)
     step = max(1, math.ceil(len(truth) / max_frames))
     frames = truth[::step]
     sx, sy = sc.world.arena.size

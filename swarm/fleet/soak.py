@@ -24,6 +24,7 @@ from pathlib import Path
 from swarm.config import Scenario
 from swarm.fleet.bench import scale_scenario
 from swarm.fleet.supervisor import Supervisor
+from swarm.rundir import RunDir
 
 
 def rss_mb(pid: int) -> float | None:
@@ -40,7 +41,7 @@ def rss_mb(pid: int) -> float | None:
 def _sample(run_dir: Path, t0: float, samples: dict[str, list[tuple[float, float]]],
             pids: dict[str, int]) -> None:
     try:
-        procs = json.loads((run_dir / "processes.json").read_text())
+        procs = json.loads(RunDir(run_dir).processes.read_text())
     except (OSError, ValueError):
         return
     now = time.monotonic() - t0

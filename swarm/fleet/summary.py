@@ -4,26 +4,13 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 from typing import TYPE_CHECKING
+
+from swarm.rundir import RunDir
 
 if TYPE_CHECKING:
     from swarm.fleet.spawn import Child
     from swarm.fleet.supervisor import Supervisor
-
-
-def read_jsonl(path: Path) -> list[dict]:
-    """The records of a run's JSON-lines file (events, statuses, truth); [] if there is none.
-    A run killed mid-line leaves a partial last line: what is whole is kept."""
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
-    return out
 
 
 def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> dict:
@@ -71,21 +58,13 @@ def build_summary(sup: Supervisor, children: list[Child], interrupted: bool) -> 
         "exit_codes": {c.name: c.exit_codes + ([c.poll()] if c.poll() is not None else [])
                        for c in children},
         "router": sup.listen,
-        "files": {
-            "config": str(rd / "config.toml"),
-            "events": str(rd / "events.jsonl"),
-            "status": str(rd / "status.jsonl"),
-            "truth": str(rd / "truth.jsonl"),
-            "summary": str(rd / "summary.json"),
-            **({"arena": str(rd / "arena.png")} if (rd / "arena.png").exists() else {}),
-            "logs": str(rd / "logs"),
-        },
+        "files": RunDir(rd).files(),
     }
 
 
 def _latency(run_dir) -> dict[str, float]:
     """The world's control-loop latency figures (world/process.py, latency.json), if written."""
     try:
-        return json.loads((Path(run_dir) / "latency.json").read_text())
+        return json.loads(RunDir(run_dir).latency.read_text())
     except (OSError, ValueError):
         return {}

@@ -20,7 +20,6 @@ exit code.
 
 from __future__ import annotations
 
-import json
 import logging
 import signal
 import threading
@@ -37,6 +36,7 @@ from swarm.errors import BusError, ConfigError
 from swarm.fleet.spawn import Child, swarm_argv
 from swarm.fleet.summary import build_summary
 from swarm.protocol import RobotStatus, Truth, WorldEvent
+from swarm.rundir import RunDir, append_jsonl, atomic_write_json
 
 log = logging.getLogger(__name__)
 
@@ -197,6 +197,7 @@ class Supervisor:
             raise ConfigError("bus.security: secure mode writes its own zenoh configs; drop bus.zenoh_config")
         """Secure mode (swarm/bus/security.py): credentials per process, authentication, ACL."""
         self.run_dir = run_dir
+        self.paths = RunDir(run_dir)
         self.seed = seed
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
@@ -233,8 +234,7 @@ class Supervisor:
 
     def _on_event(self, _key: str, ev: WorldEvent) -> None:
         with self._lock:
-            self._events_file.write(json.dumps(event_record(ev)) + "\n")
-            self._events_file.flush()
+            append_jsonl(self._events_file, event_record(ev), flush=True)
             self.tick, self.sim_t = ev.tick, ev.t
             v = self.views.get(ev.robot)
             if ev.kind == "delivered":
@@ -261,7 +261,7 @@ class Supervisor:
             return
         now = time.monotonic()
         with self._lock:
-            self._status_file.write(json.dumps(status_record(st)) + "\n")
+            append_jsonl(self._status_file, status_record(st))
             if v._tick >= 0 and st.tick > v._tick and now > v._wall:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
@@ -272,8 +272,8 @@ class Supervisor:
 
     def _on_truth(self, _key: str, tr: Truth) -> None:
         with self._lock:
-            self._truth_file.write(json.dumps(truth_record(tr)) + "\n")
-            self._truth_file.flush()  # followed live by `swarm view RUN_DIR --follow`
+            # flushed: followed live by `swarm view RUN_DIR --follow`
+            append_jsonl(self._truth_file, truth_record(tr), flush=True)
             self._status_file.flush()
             self.tick, self.sim_t = max(self.tick, tr.tick), max(self.sim_t, tr.t)
 
@@ -294,15 +294,12 @@ class Supervisor:
 
     def _write_processes(self, children: list[Child]) -> None:
         data = {c.name: {"pid": c.pid, "restarts": c.restarts, "argv": c.argv} for c in children}
-        tmp = self.run_dir / "processes.json.tmp"
-        tmp.write_text(json.dumps(data, indent=1))
-        tmp.replace(self.run_dir / "processes.json")
+        atomic_write_json(self.paths.processes, data, indent=1)
 
     def _own_event(self, ev: WorldEvent) -> None:
         """An event the supervisor made (under the lock): into events.jsonl, and onto
         supervisor/events for the monitors (a lost one is only lost to them)."""
-        self._events_file.write(json.dumps(event_record(ev)) + "\n")
-        self._events_file.flush()
+        append_jsonl(self._events_file, event_record(ev), flush=True)
         if self._publish_event is not None:
             try:
                 self._publish_event(ev)
@@ -394,7 +391,8 @@ class Supervisor:
     def run(self) -> int:
         """Run the fleet to its end; the exit code (0, 1 on a failure, 130/143 on a signal)."""
         rd = self.run_dir
-        (rd / "logs").mkdir(parents=True, exist_ok=True)
+        files = self.paths
+        files.logs.mkdir(parents=True, exist_ok=True)
         bus = self.sc.bus
         # The router first: if it cannot open (port in use), nothing of a run is left behind
         # and the same --run-dir can be used again.
@@ -408,7 +406,7 @@ class Supervisor:
             router_args += ["--zenoh-config", str(creds.router)]
         elif bus.zenoh_config:
             router_args += ["--zenoh-config", bus.zenoh_config]
-        router = self._start_router(router_args, rd / "logs" / "router.log")
+        router = self._start_router(router_args, files.log("router"))
         try:
             node = Node(client_spec(client_endpoint(self.listen), connect_timeout=10.0,
                                     multicast_scouting=bus.multicast_scouting,
@@ -419,11 +417,11 @@ class Supervisor:
             raise
         self.router = router
         resolved = cfgmod.merge(cfgmod.to_dict(self.sc), {"scenario": {"seed": self.seed}})
-        cfg_path = rd / "config.toml"
+        cfg_path = files.config
         cfg_path.write_text(cfgmod.dumps_toml(resolved))
-        self._events_file = open(rd / "events.jsonl", "a")
-        self._status_file = open(rd / "status.jsonl", "a")
-        self._truth_file = open(rd / "truth.jsonl", "a")
+        self._events_file = open(files.events, "a")
+        self._status_file = open(files.status, "a")
+        self._truth_file = open(files.truth, "a")
         keys = node.keys
         node.subscribe(keys.events(), WorldEvent, self._on_event)
         node.subscribe(keys.all_status(), RobotStatus, self._on_status)
@@ -442,11 +440,11 @@ class Supervisor:
             world_args += ["--episodes", str(self.episodes)]
         if self.until_explored:
             world_args.append("--until-explored")
-        world = Child("world", swarm_argv(*world_args), rd / "logs" / "world.log")
+        world = Child("world", swarm_argv(*world_args), files.log("world"))
         own = {r: ["--zenoh-config", str(creds.robots[r])] if creds else [] for r in self.sc.robot_ids}
         robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,
                                          "--run-dir", str(rd), *own[r]),
-                           rd / "logs" / f"robot-{r}.log") for r in self.sc.robot_ids}
+                           files.log(f"robot-{r}")) for r in self.sc.robot_ids}
         children = [router, world, *robots.values()]
         signalled: int | None = None
         restore = _signals_raise_interrupt()
@@ -499,9 +497,7 @@ class Supervisor:
         if world_code not in (0, None) and not self.failures and not interrupted:
             self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
         summary = build_summary(self, children, interrupted)
-        tmp = rd / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2))
-        tmp.replace(rd / "summary.json")
+        atomic_write_json(files.summary, summary, indent=2)
         self.summary = summary
         restore()
         if interrupted:

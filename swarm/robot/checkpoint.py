@@ -29,7 +29,6 @@ import hashlib
 import json
 import logging
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -37,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import orjson
 
 from swarm.errors import SwarmError
+from swarm.rundir import RunDir, atomic_write_bytes, previous
 
 if TYPE_CHECKING:
     from swarm.robot.core import Robot
@@ -68,11 +68,7 @@ class Loaded:
 
 
 def path_for(run_dir: Path, robot_id: str) -> Path:
-    return Path(run_dir) / "knowledge" / f"{robot_id}.json"
-
-
-def previous(path: Path) -> Path:
-    return path.with_name(path.name + ".prev")
+    return RunDir(run_dir).knowledge(robot_id)
 
 
 def checksum(data: dict[str, Any]) -> str:
@@ -131,19 +127,10 @@ def encode_checkpoint(robot_id: str, tick: int, t: float, controller: dict[str, 
 
 def write(path: Path, raw: bytes) -> None:
     """Write checkpoint bytes atomically, keeping the file they replace as `<id>.json.prev`."""
-    tmp = path.with_name(path.name + ".tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
-        if path.exists():
-            os.replace(path, previous(path))
-        os.replace(tmp, path)
+        atomic_write_bytes(path, raw, keep_previous=True)
     except OSError as e:
-        if tmp.is_file():
-            tmp.unlink(missing_ok=True)
         raise CheckpointWriteError(f"cannot write checkpoint {path}: {e}") from None
 
 

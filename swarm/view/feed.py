@@ -27,7 +27,7 @@ from pathlib import Path
 from swarm import config as cfgmod
 from swarm.config import Scenario
 from swarm.errors import SwarmError
-from swarm.fleet.summary import read_jsonl
+from swarm.rundir import EVENTS, STATUS, TRUTH, RunDir, read_jsonl
 
 KEEP_EVENTS = 200
 """Events a live feed keeps for pages that connect later."""
@@ -64,12 +64,12 @@ class Recording:
 
     def __init__(self, run_dir: Path):
         self.run_dir = Path(run_dir)
-        cfg = self.run_dir / "config.toml"
-        if not cfg.is_file():
-            raise SwarmError(f"{run_dir}: no config.toml; give the run directory of a `swarm up`")
-        if not (self.run_dir / "truth.jsonl").is_file():
-            raise SwarmError(f"{run_dir}: no truth.jsonl; nothing to show")
-        self.scenario = cfgmod.load(cfg)
+        rd = RunDir(run_dir)
+        if not rd.config.is_file():
+            raise SwarmError(f"{run_dir}: no {rd.config.name}; give the run directory of a `swarm up`")
+        if not rd.truth.is_file():
+            raise SwarmError(f"{run_dir}: no {rd.truth.name}; nothing to show")
+        self.scenario = cfgmod.load(rd.config)
 
     def scene(self) -> dict:
         return {**scene(self.scenario), "mode": "recording"}
@@ -79,10 +79,9 @@ class Recording:
 
     def records(self) -> dict:
         """Every truth, status and event record, as the files hold them (wall fields dropped)."""
-        rd = self.run_dir
-        events = [{k: v for k, v in e.items() if k != "wall"} for e in read_jsonl(rd / "events.jsonl")]
-        return {"truth": read_jsonl(rd / "truth.jsonl"), "status": read_jsonl(rd / "status.jsonl"),
-                "events": events}
+        rd = RunDir(self.run_dir)
+        events = [{k: v for k, v in e.items() if k != "wall"} for e in read_jsonl(rd.events)]
+        return {"truth": read_jsonl(rd.truth), "status": read_jsonl(rd.status), "events": events}
 
 
 class _Feed:
@@ -121,11 +120,11 @@ class _Feed:
 class RunDirFeed(_Feed):
     """A run directory being written (by `swarm up` of either engine): its new lines, live."""
 
-    FILES = (("truth", "truth.jsonl"), ("status", "status.jsonl"), ("event", "events.jsonl"))
+    FILES = (("truth", TRUTH), ("status", STATUS), ("event", EVENTS))
 
     def __init__(self, run_dir: Path, poll: float = 0.1):
         self.run_dir = Path(run_dir)
-        cfg = self.run_dir / "config.toml"
+        cfg = RunDir(run_dir).config
         super().__init__(cfgmod.load(cfg) if cfg.is_file() else None)
         self.poll = poll
         self._offsets: dict[str, int] = {}
