@@ -151,10 +151,13 @@ def per_index(eps: Sequence[Episode], bases: Sequence[str], max_index: int | Non
 
 
 LATE_EPISODES = (26, 50)
+"""Episodes over which a run's late reward rate is taken (the second half of §8.6.1's 50)."""
 FIRST_EPISODES = 10
 """The first deliveries of a robot in which issue 19 asks how often it found the best base
 (§8.6.1: "more difficult and unlikely to reach")."""
-"""Episodes over which a run's late reward rate is taken (the second half of §8.6.1's 50)."""
+LATE_TIME_EPISODES = (25, 30)
+"""Episodes over which a run's late time per episode is taken: §7.4's pushes 25-30, where
+issue 17 compares learned with manual skills."""
 
 
 def best_after_first(eps: Sequence[Episode], best: str) -> tuple[int, int]:
@@ -173,7 +176,8 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
     the base values also the share of the best base after each robot's first visit there
     (the robots' mean, robots that never reached it left out), the share of the best base among
     each robot's first ten deliveries (the robots' mean), and the reward per robot-second over
-    episodes 26-50 (each robot's reward over its time in them, averaged)."""
+    episodes 26-50 (each robot's reward over its time in them, averaged); the mean time of
+    episodes 25-30 (nan if no robot got there)."""
     counts = [sum(1 for e in eps if e.base == b) for b in bases]
     total = sum(counts)
     out = {
@@ -182,6 +186,8 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
         "reward_per_s": (sum(e.reward for e in eps) / (sim_seconds * len(robots))
                          if sim_seconds > 0 and robots else 0.0),
         "mean_episode_time": _mean([e.duration for e in eps]),
+        "late_episode_time": _mean([e.duration for e in eps
+                                    if LATE_TIME_EPISODES[0] <= e.index <= LATE_TIME_EPISODES[1]]),
         "homogeneity": homogeneity(counts),
         "drops": float(sum(e.drops for e in eps)),
     }

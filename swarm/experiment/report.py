@@ -28,6 +28,7 @@ SCALARS = [
     ("best_after_first", "share of the best base after a robot's first visit", "base_share"),
     ("best_first_ten", "share of the best base in a robot's first ten deliveries", "base_share"),
     ("mean_episode_time", "mean time per episode (s)", "time"),
+    ("late_episode_time", "time per episode over episodes 25-30 (s)", "time"),
     ("homogeneity", "goal-choice homogeneity G(X)", "homogeneity"),
     ("drops", "grasps lost per run", "failures"),
     ("final_experience", "experience size at the end", "experience"),

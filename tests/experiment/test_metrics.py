@@ -114,3 +114,16 @@ def test_share_of_the_best_base_in_the_first_ten_deliveries():
     log += [ev("delivered", 5.0 * (i + 1), "b", "yellow") for i in range(4)]  # 0 of 4
     t = run_totals(episodes(log, VALUES, ["a", "b"]), BASES, ["a", "b"], 150.0, VALUES)
     assert t["best_first_ten"] == pytest.approx((0.2 + 0.0) / 2)
+
+
+def test_late_time_per_episode_is_the_mean_of_episodes_25_to_30():
+    """§7.4's pushes 25-30 (issue 17): episode k of robot a lasts k seconds."""
+    log = [ev("start", 0.0)]
+    t = 0.0
+    for k in range(1, 31):
+        t += k
+        log.append(ev("delivered", t, "a", "red"))
+    totals = run_totals(episodes(log, VALUES, ["a"]), BASES, ["a"], t)
+    assert totals["late_episode_time"] == pytest.approx(sum(range(25, 31)) / 6)
+    short = run_totals(episodes(log[:20], VALUES, ["a"]), BASES, ["a"], t)
+    assert math.isnan(short["late_episode_time"])
