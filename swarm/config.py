@@ -10,12 +10,8 @@ intervals of Tab. 9.2 (robots) and Tab. 9.3 (objects).
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 import tomllib
-import types
-import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,119 +19,111 @@ from swarm.affordance.config import AffordanceConfig
 from swarm.errors import ConfigError
 from swarm.imitation.config import ImitationConfig
 from swarm.motivation.config import MotivationConfig, check_drive
+from swarm.params import Params, build, param
 from swarm.skill.config import SkillConfig
 from swarm.strategy.config import StrategyConfig
 
 
-def _p(default: Any = dataclasses.MISSING, *, lo: float | None = None, hi: float | None = None,
-       choices: tuple | None = None, factory: Any = dataclasses.MISSING) -> Any:
-    """A dataclass field with validation bounds kept in its metadata."""
-    meta = {"lo": lo, "hi": hi, "choices": choices}
-    if factory is not dataclasses.MISSING:
-        return field(default_factory=factory, metadata=meta)
-    return field(default=default, metadata=meta)
-
-
 @dataclass(frozen=True)
-class ArenaConfig:
+class ArenaConfig(Params, key="world.arena"):
     """Rectangular arena centred on the origin, enclosed by walls."""
 
-    size: tuple[float, float] = _p((8.0, 8.0))
+    size: tuple[float, float] = param((8.0, 8.0))
     """Inner width (x) and depth (y) in metres."""
-    wall_height: float = _p(0.3, lo=0.05, hi=5.0)
+    wall_height: float = param(0.3, lo=0.05, hi=5.0)
     """Height of the walls in metres."""
-    floor_friction: float = _p(0.8, lo=0.0, hi=2.0)
+    floor_friction: float = param(0.8, lo=0.0, hi=2.0)
     """Lateral friction coefficient of the floor."""
 
 
 @dataclass(frozen=True)
-class BaseConfig:
+class BaseConfig(Params, key="world.bases"):
     """A goal base: a flat coloured disc; an object whose centre enters it is delivered."""
 
     id: str
     """Name of the base, e.g. "yellow"."""
     position: tuple[float, float]
     """Centre (x, y) in the world frame, metres."""
-    radius: float = _p(0.5, lo=0.05, hi=10.0)
+    radius: float = param(0.5, lo=0.05, hi=10.0)
     """Radius in metres."""
-    colour: tuple[float, float, float] = _p((1.0, 1.0, 0.0))
+    colour: tuple[float, float, float] = param((1.0, 1.0, 0.0))
     """RGB colour in [0, 1]."""
-    value: float = _p(100.0)
+    value: float = param(100.0)
     """Reward for delivering an object here (§7.1: 100; §8.6.1: 20 / 20 / 10,000)."""
-    height: float = _p(0.0, lo=0.0, hi=0.5)
+    height: float = param(0.0, lo=0.0, hi=0.5)
     """A raised platform (§8.4.3, Fig. 8.6): an object counts as delivered only if it enters the
     disc with its bottom at least this high, i.e. carried in lifted. Drawn, not solid, like the
     flat bases: our robots lift by 8 cm and could not climb a solid step to put it down."""
 
 
 @dataclass(frozen=True)
-class ObjectConfig:
+class ObjectConfig(Params, key="world.objects"):
     """One object (or `count` identical ones) to be delivered; Tab. 9.3 gives the intervals."""
 
-    shape: str = _p("cylinder", choices=("cube", "cylinder", "sphere"))
+    shape: str = param("cylinder", choices=("cube", "cylinder", "sphere"))
     """Collision shape."""
-    width: float = _p(0.12, lo=0.02, hi=1.0)
+    width: float = param(0.12, lo=0.02, hi=1.0)
     """Side (cube) or diameter (cylinder, sphere) in metres."""
-    height: float = _p(0.18, lo=0.02, hi=1.0)
+    height: float = param(0.18, lo=0.02, hi=1.0)
     """Height in metres (ignored for spheres)."""
-    mass: float = _p(1.0, lo=0.01, hi=100.0)
+    mass: float = param(1.0, lo=0.01, hi=100.0)
     """Mass in kg."""
-    friction: float = _p(0.6, lo=0.0, hi=2.0)
+    friction: float = param(0.6, lo=0.0, hi=2.0)
     """Lateral friction coefficient of the object's surface."""
-    position: tuple[float, float] | None = _p(None)
+    position: tuple[float, float] | None = param(None)
     """Start (x, y); a random free place when absent."""
-    region: tuple[tuple[float, float], tuple[float, float]] | None = _p(None)
+    region: tuple[tuple[float, float], tuple[float, float]] | None = param(None)
     """Corners ((x0, y0), (x1, y1)) of the area where the object is placed at random and
     respawned after a delivery; the whole arena when absent."""
-    count: int = _p(1, lo=1, hi=1000)
+    count: int = param(1, lo=1, hi=1000)
     """How many such objects."""
 
 
 @dataclass(frozen=True)
-class WorldConfig:
+class WorldConfig(Params, key="world"):
     """The arena, its physics and its clock (DESIGN.md, "Time")."""
 
-    arena: ArenaConfig = _p(factory=ArenaConfig)
+    arena: ArenaConfig = param(factory=ArenaConfig)
     """Arena geometry."""
-    bases: tuple[BaseConfig, ...] = _p(())
+    bases: tuple[BaseConfig, ...] = param(())
     """Goal bases."""
-    objects: tuple[ObjectConfig, ...] = _p(())
+    objects: tuple[ObjectConfig, ...] = param(())
     """Objects to deliver."""
-    physics_hz: float = _p(120.0, lo=60.0, hi=2000.0)
+    physics_hz: float = param(120.0, lo=60.0, hi=2000.0)
     """Physics substep rate in Hz (120: the push tests of tests/world hold; 240 until issue 18)."""
-    control_period: float = _p(0.1, lo=0.005, hi=2.0)
+    control_period: float = param(0.1, lo=0.005, hi=2.0)
     """Simulated seconds between two perceptions (one tick)."""
-    solver_iterations: int = _p(10, lo=1, hi=200)
+    solver_iterations: int = param(10, lo=1, hi=200)
     """PyBullet constraint solver iterations per substep (see README, "Physics choices")."""
-    clock: str = _p("lockstep", choices=("lockstep", "realtime"))
+    clock: str = param("lockstep", choices=("lockstep", "realtime"))
     """lockstep: wait for every live robot's command each tick; realtime: wall-clock pace."""
-    lockstep_deadline: float = _p(5.0, lo=0.01, hi=600.0)
+    lockstep_deadline: float = param(5.0, lo=0.01, hi=600.0)
     """Wall seconds the world waits for a robot's command before it records `late`."""
-    start_timeout: float = _p(60.0, lo=0.5, hi=3600.0)
+    start_timeout: float = param(60.0, lo=0.5, hi=3600.0)
     """Wall seconds the world waits at start for every configured robot to be alive."""
-    rejoin_timeout: float = _p(30.0, lo=0.0, hi=3600.0)
+    rejoin_timeout: float = param(30.0, lo=0.0, hi=3600.0)
     """Lockstep: wall seconds the clock stands still for a lost robot with restart = "always"."""
-    respawn: bool = _p(True)
+    respawn: bool = param(True)
     """Whether a delivered object reappears at a random free place."""
-    object_wall_clearance: float | None = _p(None, lo=0.0, hi=100.0)
+    object_wall_clearance: float | None = param(None, lo=0.0, hi=100.0)
     """Least distance (m) from a randomly placed object's centre (at the start or respawned) to
     each wall. None: the largest robot's footprint radius plus the placement margin, so that any
     robot of the fleet has room to take the object from every side (the thesis is silent: its
     objects are "dispersed in the environment", §7; an object 5 cm from a wall cannot be taken
     with a gripper and ended ch7 runs at 13 pushes). 0: only the object's own radius and margin."""
-    wall_reset_seconds: float | None = _p(None, lo=0.1, hi=1e9)
+    wall_reset_seconds: float | None = param(None, lo=0.1, hi=1e9)
     """An object not held that has lain this many simulated seconds with its centre within
     object_wall_clearance of a wall is put at a new free place (event "respawned", detail
     from_wall = 1), as an experimenter would put it back; None: never. The thesis is silent. A
     robot that can only push (§7.3's learned skills steer speed and turn rate, no gripper)
     cannot get an object off a wall: in ch7 seed 1 the learned robot pushed it to the east wall
     after 2,450 s and slid it along the wall for the remaining 1,550 s of the run."""
-    truth_every: int = _p(10, lo=1, hi=100000)
+    truth_every: int = param(10, lo=1, hi=100000)
     """Publish world/truth every this many ticks."""
-    snapshot_every: int = _p(100, lo=1, hi=10_000_000)
+    snapshot_every: int = param(100, lo=1, hi=10_000_000)
     """Write the world's state (`world_state.json` in the run directory) every this many ticks,
     so that a world process that dies can be restarted from it."""
-    restart_limit: int = _p(3, lo=0, hi=1000)
+    restart_limit: int = param(3, lo=0, hi=1000)
     """Most restarts of the world process in one run (from its last snapshot)."""
 
 
@@ -144,160 +132,160 @@ LIFT_HEIGHT = 0.08
 
 
 @dataclass(frozen=True)
-class MorphologyConfig:
+class MorphologyConfig(Params, key="robots.morphology"):
     """Physical parameters of a robot body (Tab. 9.2); heterogeneity comes from these."""
 
-    motor_power: float = _p(3.0, lo=0.05, hi=50.0)
+    motor_power: float = param(3.0, lo=0.05, hi=50.0)
     """Heaviest mass (kg) the robot can push on the floor: sets the wheels' force limit."""
-    motor_speed: float = _p(0.2, lo=0.01, hi=2.0)
+    motor_speed: float = param(0.2, lo=0.01, hi=2.0)
     """Top forward speed in m/s (Tab. 9.2: 0.03 to 0.2)."""
-    turn_speed: float = _p(1.5, lo=0.05, hi=10.0)
+    turn_speed: float = param(1.5, lo=0.05, hi=10.0)
     """Top yaw rate in rad/s."""
-    gripper_length: float = _p(0.12, lo=0.02, hi=0.5)
+    gripper_length: float = param(0.12, lo=0.02, hi=0.5)
     """Depth of the gripper's jaws in metres (Tab. 9.2: 0.08 to 0.2)."""
-    gripper_span: float = _p(0.3, lo=0.05, hi=1.0)
+    gripper_span: float = param(0.3, lo=0.05, hi=1.0)
     """Opening between the jaws in metres; wider objects cannot be seized (Tab. 9.2: 0.16 to 0.5)."""
-    closing_force: float = _p(10.0, lo=0.1, hi=200.0)
+    closing_force: float = param(10.0, lo=0.1, hi=200.0)
     """Closing force in kg-force: limits what the closed gripper can hold and pull."""
-    lifting_force: float = _p(40.0, lo=0.1, hi=500.0)
+    lifting_force: float = param(40.0, lo=0.1, hi=500.0)
     """Lifting force in kg-force (Tab. 9.2: 30 to 80)."""
-    form: str = _p("normal", choices=("normal", "barb"))
+    form: str = param("normal", choices=("normal", "barb"))
     """Shape of the jaws (Fig. 9.11)."""
-    chassis: tuple[float, float, float] = _p((0.44, 0.38, 0.22))
+    chassis: tuple[float, float, float] = param((0.44, 0.38, 0.22))
     """Chassis length, width, height in metres (Pioneer2DX-like)."""
-    mass: float = _p(9.0, lo=0.5, hi=200.0)
+    mass: float = param(9.0, lo=0.5, hi=200.0)
     """Mass of the chassis in kg."""
 
 
 @dataclass(frozen=True)
-class SensorConfig:
+class SensorConfig(Params, key="robots.sensor"):
     """Range and field of view of the robot's perception of objects, bases and robots."""
 
-    range: float = _p(8.0, lo=0.1, hi=1000.0)
+    range: float = param(8.0, lo=0.1, hi=1000.0)
     """Sensor range in metres."""
-    fov: float = _p(360.0, lo=1.0, hi=360.0)
+    fov: float = param(360.0, lo=1.0, hi=360.0)
     """Field of view in degrees, centred on the heading (§9.7.1.1: two lasers give 360)."""
 
 
 @dataclass(frozen=True)
-class RobotConfig:
+class RobotConfig(Params, key="robots"):
     """One robot; with `count` > 1 a group whose ids are `{id}{1..count}`."""
 
     id: str
     """Robot id (letters, digits, '_' and '-'), or the id prefix of a group."""
-    position: tuple[float, float] | None = _p(None)
+    position: tuple[float, float] | None = param(None)
     """Start (x, y) in metres; a random free place when absent."""
-    yaw: float | None = _p(None)
+    yaw: float | None = param(None)
     """Start heading in degrees; random when absent."""
-    count: int = _p(1, lo=1, hi=1000)
+    count: int = param(1, lo=1, hi=1000)
     """Number of robots in this group."""
-    controller: str = _p("scripted", choices=("scripted", "learning", "observer", "explorer"))
+    controller: str = param("scripted", choices=("scripted", "learning", "observer", "explorer"))
     """What turns perceptions into commands: hand-written skills, or the motivation and
     strategy layers learning (§7.4) over the skills named by `skills`; "observer" is a learning
     robot that stands still and only watches and imitates (the fixed imitator of §8.4.3);
     "explorer" tests the affordances of every object it sees (§9.7, swarm/robot/explorer.py)."""
-    skills: str = _p("scripted", choices=("scripted", "learned"))
+    skills: str = param("scripted", choices=("scripted", "learned"))
     """Learning controller's action set: the hand-made skills ("manual", §7.4) or skills the
     skill layer learns by motor babbling ("learned", §6, §7.3: the fully autonomous robot)."""
-    target_base: str = _p("nearest")
+    target_base: str = param("nearest")
     """Scripted controller: base id to deliver to, "nearest" or "best" (highest value)."""
-    avoid_robots: bool = _p(True)
+    avoid_robots: bool = param(True)
     """Hand-made skills (scripted controller and the learning controller's "scripted" skills):
     pass robots standing in the way (keep right, `swarm.robot.scripted.detour`); false: drive
     straight at the target (the earlier skills). The thesis is silent on how its predefined
     skills steer (§8.6.1)."""
-    lift_object: bool = _p(False)
+    lift_object: bool = param(False)
     """Scripted controller: lift a seized object before carrying it (the demonstrator of §8.4.3);
     learning controller with hand-made skills: one more skill, lifting the held object."""
-    explore_rounds: int = _p(1, lo=0, hi=1000)
+    explore_rounds: int = param(1, lo=0, hi=1000)
     """Explorer: how many times it runs the exploration sequence on each object it sees; 0 = it
     only watches (and still records the affordances of the robots it sees)."""
-    morphology: MorphologyConfig = _p(factory=MorphologyConfig)
+    morphology: MorphologyConfig = param(factory=MorphologyConfig)
     """Body parameters."""
-    sensor: SensorConfig = _p(factory=SensorConfig)
+    sensor: SensorConfig = param(factory=SensorConfig)
     """Perception parameters."""
-    strategy: StrategyConfig = _p(factory=StrategyConfig)
+    strategy: StrategyConfig = param(factory=StrategyConfig)
     """Parameters of the strategy layer (§5; defaults from §7.2), for controller = "learning"."""
-    skill: SkillConfig = _p(factory=SkillConfig)
+    skill: SkillConfig = param(factory=SkillConfig)
     """Parameters of the skill layer (§6; defaults from §7.3), for skills = "learned"."""
-    imitation: bool = _p(False)
+    imitation: bool = param(False)
     """Whether the robot watches the others and imports what it understands of their rewarded
     behaviour into its strategy (§8), for controller = "learning"."""
-    imitator: ImitationConfig = _p(factory=ImitationConfig)
+    imitator: ImitationConfig = param(factory=ImitationConfig)
     """Parameters of imitation (§8), for imitation = true."""
-    demonstrator: str = _p("any", choices=("any", "affordance", "random"))
+    demonstrator: str = param("any", choices=("any", "affordance", "random"))
     """Whom an imitating robot imitates: any robot it sees (§8); the one nearest to it in
     affordance networks (§9, Eq. 9.31), learned from what it saw the robots do with objects; or
     one drawn at random at every attempt (§9.7.3's reference)."""
-    affordance: AffordanceConfig = _p(factory=AffordanceConfig)
+    affordance: AffordanceConfig = param(factory=AffordanceConfig)
     """Parameters of the affordance choice (§9), for demonstrator = "affordance"."""
-    restart: str = _p("always", choices=("always", "never"))
+    restart: str = param("always", choices=("always", "never"))
     """Whether the supervisor restarts this robot's process when it dies."""
-    restart_limit: int = _p(5, lo=0, hi=1000)
+    restart_limit: int = param(5, lo=0, hi=1000)
     """Most restarts per robot in one run."""
-    hang_limit: float = _p(30.0, lo=0.5, hi=86400.0)
+    hang_limit: float = param(30.0, lo=0.5, hi=86400.0)
     """Wall seconds a robot may stay late (the world waiting on its command) without sending a
     status before the supervisor takes it as hung, kills it and restarts it per `restart`."""
-    status_period: float = _p(1.0, lo=0.05, hi=60.0)
+    status_period: float = param(1.0, lo=0.05, hi=60.0)
     """Simulated seconds between two status messages."""
-    checkpoint_period: float = _p(10.0, lo=0.1, hi=3600.0)
+    checkpoint_period: float = param(10.0, lo=0.1, hi=3600.0)
     """Simulated seconds between two checkpoints of the robot's knowledge (and at shutdown)."""
 
 
 @dataclass(frozen=True)
-class SecurityConfig:
+class SecurityConfig(Params, key="bus.security"):
     """Secure mode (`[bus.security]`, or `swarm up --secure`; swarm/bus/security.py): per-process
     credentials, user/password authentication of every session and a default-deny access-control
     list at the router; TLS links when the certificate paths are given."""
 
-    enabled: bool = _p(False)
-    tls_certificate: str | None = _p(None)
+    enabled: bool = param(False)
+    tls_certificate: str | None = param(None)
     """Router certificate (PEM); with `tls_private_key`, the router listens on tls/ instead of tcp/."""
-    tls_private_key: str | None = _p(None)
-    tls_root_ca: str | None = _p(None)
+    tls_private_key: str | None = param(None)
+    tls_root_ca: str | None = param(None)
     """CA certificate (PEM) the clients check the router's certificate against."""
 
 
 @dataclass(frozen=True)
-class BusConfig:
+class BusConfig(Params, key="bus"):
     """Zenoh session settings shared by every process of the fleet."""
 
-    fleet: str = _p("default")
+    fleet: str = param("default")
     """Fleet name: all keys live under swarm/{fleet}/."""
-    listen: tuple[str, ...] = _p(())
+    listen: tuple[str, ...] = param(())
     """Endpoints the router listens on; empty: a free port on 127.0.0.1."""
-    connect: tuple[str, ...] = _p(())
+    connect: tuple[str, ...] = param(())
     """Endpoints clients connect to; empty: the supervisor's router."""
-    multicast_scouting: bool = _p(False)
+    multicast_scouting: bool = param(False)
     """Zenoh multicast scouting (off: no surprise peers)."""
-    zenoh_config: str | None = _p(None)
+    zenoh_config: str | None = param(None)
     """Optional path to a standard Zenoh json5 config applied first."""
-    security: SecurityConfig = _p(factory=SecurityConfig)
+    security: SecurityConfig = param(factory=SecurityConfig)
     """Authentication and access control (off by default)."""
 
 
 @dataclass(frozen=True)
-class ScenarioMeta:
+class ScenarioMeta(Params, key="scenario"):
     """Name and seed of the scenario."""
 
-    name: str = _p("scenario")
+    name: str = param("scenario")
     """Human-readable name."""
-    seed: int = _p(0, lo=0)
+    seed: int = param(0, lo=0)
     """Root seed; fans out to the world and every robot via numpy SeedSequence."""
-    thesis: str = _p("")
+    thesis: str = param("")
     """Thesis section this scenario reproduces."""
 
 
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(Params, key=""):
     """A whole scenario file."""
 
-    scenario: ScenarioMeta = _p(factory=ScenarioMeta)
-    world: WorldConfig = _p(factory=WorldConfig)
-    robots: tuple[RobotConfig, ...] = _p(())
-    motivation: MotivationConfig = _p(factory=MotivationConfig)
+    scenario: ScenarioMeta = param(factory=ScenarioMeta)
+    world: WorldConfig = param(factory=WorldConfig)
+    robots: tuple[RobotConfig, ...] = param(())
+    motivation: MotivationConfig = param(factory=MotivationConfig)
     """The drives every robot has (§4; the thesis' robots share one overall goal)."""
-    bus: BusConfig = _p(factory=BusConfig)
+    bus: BusConfig = param(factory=BusConfig)
 
     def robot(self, robot_id: str) -> RobotConfig:
         """The robot with this id; ConfigError naming the known ids otherwise."""
@@ -313,79 +301,6 @@ class Scenario:
 
 
 # ---------------------------------------------------------------- loading and validation
-
-
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp))
-
-
-def _convert(value: Any, tp: Any, key: str, meta: dict | None = None) -> Any:
-    """Convert a TOML value to the annotated type, raising ConfigError naming `key`."""
-    meta = meta or {}
-    origin = typing.get_origin(tp)
-    if origin in (typing.Union, types.UnionType):
-        args = [a for a in typing.get_args(tp) if a is not type(None)]
-        if value is None:
-            return None
-        return _convert(value, args[0], key, meta)
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise ConfigError(f"{key}: expected a table, got {value!r}")
-        return _build(tp, value, key)
-    if origin is tuple:
-        args = typing.get_args(tp)
-        if not isinstance(value, list | tuple):
-            raise ConfigError(f"{key}: expected a list, got {value!r}")
-        if len(args) == 2 and args[1] is Ellipsis:
-            return tuple(_convert(v, args[0], f"{key}[{i}]") for i, v in enumerate(value))
-        if len(value) != len(args):
-            raise ConfigError(f"{key}: expected {len(args)} values, got {len(value)}: {value!r}")
-        return tuple(_convert(v, a, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
-    if tp is bool:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if tp is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"{key}: expected an integer, got {value!r}")
-        out = value
-    elif tp is float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"{key}: expected a number, got {value!r}")
-        out = float(value)
-        if not math.isfinite(out):
-            raise ConfigError(f"{key}: expected a finite number, got {value!r}")
-    elif tp is str:
-        if not isinstance(value, str):
-            raise ConfigError(f"{key}: expected a string, got {value!r}")
-        out = value
-    else:  # pragma: no cover - a schema error, not a user error
-        raise TypeError(f"unsupported config type {_type_name(tp)} at {key}")
-    lo, hi, choices = meta.get("lo"), meta.get("hi"), meta.get("choices")
-    if choices is not None and out not in choices:
-        allowed = " | ".join(repr(c) for c in choices)
-        raise ConfigError(f"{key}: {out!r} is not allowed; use one of {allowed}")
-    if lo is not None and out < lo or hi is not None and out > hi:
-        raise ConfigError(f"{key}: {out!r} is out of range; allowed [{lo}, {hi}]")
-    return out
-
-
-def _build(cls: type, table: dict, prefix: str) -> Any:
-    hints = typing.get_type_hints(cls)
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    unknown = sorted(set(table) - set(fields))
-    if unknown:
-        where = f"{prefix}." if prefix else ""
-        allowed = ", ".join(sorted(fields))
-        raise ConfigError(f"unknown key {where}{unknown[0]}; allowed keys here: {allowed}")
-    kwargs = {}
-    for name, f in fields.items():
-        key = f"{prefix}.{name}" if prefix else name
-        if name in table:
-            kwargs[name] = _convert(table[name], hints[name], key, dict(f.metadata))
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise ConfigError(f"missing required key {key}")
-    return cls(**kwargs)
 
 
 def _expand_groups(robots: tuple[RobotConfig, ...]) -> tuple[RobotConfig, ...]:
@@ -487,7 +402,7 @@ def _check(sc: Scenario) -> None:
 def from_dict(data: dict, source: str = "<dict>") -> Scenario:
     """Build and validate a Scenario from a parsed TOML table."""
     try:
-        sc = _build(Scenario, data, "")
+        sc = build(Scenario, data, "")
     except ConfigError as e:
         raise ConfigError(f"{source}: {e}") from None
     sc = dataclasses.replace(sc, robots=_expand_groups(sc.robots))
@@ -540,32 +455,7 @@ def to_dict(obj: Any) -> Any:
 
 
 def dumps_toml(data: dict) -> str:
-    """Serialise plain data (from `to_dict`) as TOML, enough for resolved configs."""
-    lines: list[str] = []
+    """Plain data (from `to_dict`) as TOML text (tomli_w); `load` reads it back to the same data."""
+    import tomli_w
 
-    def scalar(v: Any) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, str):  # a JSON string is a valid TOML basic string (same escapes)
-            return json.dumps(v, ensure_ascii=False)
-        if isinstance(v, list):
-            return "[" + ", ".join(scalar(x) for x in v) + "]"
-        return repr(v)
-
-    def table(d: dict, path: str) -> None:
-        simple = {k: v for k, v in d.items() if not isinstance(v, dict)
-                  and not (isinstance(v, list) and v and isinstance(v[0], dict))}
-        for k, v in simple.items():
-            lines.append(f"{k} = {scalar(v)}")
-        for k, v in d.items():
-            sub = f"{path}.{k}" if path else k
-            if isinstance(v, dict):
-                lines.append(f"\n[{sub}]")
-                table(v, sub)
-            elif isinstance(v, list) and v and isinstance(v[0], dict):
-                for item in v:
-                    lines.append(f"\n[[{sub}]]")
-                    table(item, sub)
-
-    table(data, "")
-    return "\n".join(lines).lstrip() + "\n"
+    return tomli_w.dumps(data)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-from swarm.params import check_fields, from_plain, param, to_plain
+from swarm.params import Params, param
 
 
 @dataclass(frozen=True)
-class AffordanceConfig:
+class AffordanceConfig(Params, key="affordance"):
     """How a robot chooses its demonstrator (§9.3, Eq. 9.29-9.34)."""
 
     eta: float = param(0.5, lo=0.0, hi=1.0)
@@ -30,13 +29,3 @@ class AffordanceConfig:
     """A learning robot first runs the exploration behaviours (`controller = "explorer"`) for
     this long, so that every robot has tested and been seen testing the objects' affordances
     before the task starts (§9.7: the robots explore the objects first); 0: no such phase."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "affordance")
-
-    def to_dict(self) -> dict[str, Any]:
-        return to_plain(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> AffordanceConfig:
-        return from_plain(cls, data, "affordance")

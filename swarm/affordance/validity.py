@@ -46,7 +46,7 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from swarm.params import check_fields, param
+from swarm.params import Params, param
 
 AFFORDANCE_NAMES = ("seizable", "liftable", "pushable", "pullable")
 
@@ -55,7 +55,7 @@ PENDING = object()
 
 
 @dataclass(frozen=True)
-class ValidityConfig:
+class ValidityConfig(Params, key="affordance.validity"):
     """Thresholds of the validity machines (ours, module docstring)."""
 
     zone_depth: float = param(0.6, lo=0.05, hi=5.0)
@@ -88,9 +88,6 @@ class ValidityConfig:
     """How far o may move in R's frame and still count as held (m)."""
     timeout: float = param(15.0, lo=1.0, hi=600.0)
     """A started test that is not decided within this time is ⊥."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "affordance.validity")
 
 
 @dataclass(frozen=True)

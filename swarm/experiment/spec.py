@@ -36,7 +36,9 @@ from pathlib import Path
 from typing import Any
 
 from swarm import config as cfgmod
+from swarm import params
 from swarm.errors import ConfigError
+from swarm.params import Invalid, Params, param
 
 METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience",
            "regions", "imitated")
@@ -44,9 +46,41 @@ METRICS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "expe
 PLOTS = ("time", "reward_rate", "base_share", "homogeneity", "failures", "experience", "regions",
          "imitated", "skill_map", "models")
 """Plots an experiment can ask for."""
-_EXPERIMENT_KEYS = {"name", "scenario", "seeds", "sim_seconds", "episodes", "until_explored",
-                    "max_sim_seconds", "compare", "metrics", "plots", "description",
-                    "max_episode_index", "engine"}
+
+
+@dataclass(frozen=True)
+class ExperimentTable(Params, key="experiment"):
+    """The `[experiment]` table as written (see the module docstring); `load` makes the
+    `Experiment` of it."""
+
+    name: str
+    scenario: str
+    """The scenario file, relative to the experiment file."""
+    seeds: int | tuple[int, ...] = param(10)
+    """A count (seeds 1..N) or a list of seeds."""
+    sim_seconds: float | None = param(None, gt=0.0)
+    episodes: int | None = param(None, lo=1)
+    until_explored: bool = param(False)
+    max_sim_seconds: float = param(3600.0, gt=0.0)
+    compare: tuple[str, str] | None = param(None)
+    metrics: tuple[str, ...] = param(METRICS[:5], choices=METRICS)
+    plots: tuple[str, ...] = param(PLOTS[:4], choices=PLOTS)
+    description: str = param("")
+    max_episode_index: int | None = param(None)
+    engine: str = param("inproc", choices=("inproc", "fleet"))
+
+    def check(self) -> None:
+        s = self.seeds
+        if isinstance(s, tuple):
+            if len(set(s)) != len(s):
+                raise Invalid("seeds", f"duplicates: {list(s)!r}")
+        if not (s >= 1 if isinstance(s, int) else s and min(s) >= 0):
+            shown = list(s) if isinstance(s, tuple) else s
+            raise Invalid("seeds", f"{shown!r} is not allowed; use a positive count or a list of "
+                          "non-negative integers")
+        if (self.sim_seconds is not None) + (self.episodes is not None) + self.until_explored != 1:
+            raise Invalid(None, "give exactly one stop rule: experiment.sim_seconds, "
+                          "experiment.episodes or experiment.until_explored = true")
 
 
 @dataclass(frozen=True)
@@ -134,27 +168,6 @@ def apply_override(data: dict, dotted: str, value: Any, where: str) -> None:
     walk(data, 0, "")
 
 
-def _seeds(v: Any, where: str) -> tuple[int, ...]:
-    if isinstance(v, int) and not isinstance(v, bool) and v >= 1:
-        return tuple(range(1, v + 1))
-    if isinstance(v, list) and v and all(isinstance(s, int) and s >= 0 for s in v):
-        if len(set(v)) != len(v):
-            raise ConfigError(f"{where}: experiment.seeds has duplicates: {v!r}")
-        return tuple(v)
-    raise ConfigError(f"{where}: experiment.seeds: {v!r} is not allowed; use a positive count "
-                      "or a list of non-negative integers")
-
-
-def _names(v: Any, allowed: tuple[str, ...], key: str, where: str) -> tuple[str, ...]:
-    if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
-        raise ConfigError(f"{where}: experiment.{key}: expected a list of names")
-    for x in v:
-        if x not in allowed:
-            raise ConfigError(f"{where}: experiment.{key}: {x!r} is not allowed; "
-                              f"use any of {', '.join(allowed)}")
-    return tuple(v)
-
-
 def load(path: str | Path) -> Experiment:
     """Load and validate an experiment file (and every condition's scenario)."""
     p = Path(path)
@@ -169,38 +182,17 @@ def load(path: str | Path) -> Experiment:
     if unknown:
         raise ConfigError(f"{where}: unknown table {sorted(unknown)[0]!r}; "
                           "allowed: experiment, conditions, thesis")
-    ex = data.get("experiment")
-    if not isinstance(ex, dict):
+    if not isinstance(data.get("experiment"), dict):
         raise ConfigError(f"{where}: missing [experiment] table")
-    bad = set(ex) - _EXPERIMENT_KEYS
-    if bad:
-        raise ConfigError(f"{where}: unknown key experiment.{sorted(bad)[0]}; allowed keys here: "
-                          f"{', '.join(sorted(_EXPERIMENT_KEYS))}")
-    for key in ("name", "scenario"):
-        if not isinstance(ex.get(key), str):
-            raise ConfigError(f"{where}: experiment.{key} is required (a string)")
-    scen_path = (p.parent / ex["scenario"]).resolve()
+    try:
+        ex = params.build(ExperimentTable, data["experiment"], "experiment")
+    except ConfigError as e:
+        raise ConfigError(f"{where}: {e}") from None
+    scen_path = (p.parent / ex.scenario).resolve()
     try:
         base = tomllib.loads(scen_path.read_text())
     except FileNotFoundError:
         raise ConfigError(f"{where}: experiment.scenario: file not found: {scen_path}") from None
-    sim_seconds, episodes = ex.get("sim_seconds"), ex.get("episodes")
-    until_explored = ex.get("until_explored", False)
-    if not isinstance(until_explored, bool):
-        raise ConfigError(f"{where}: experiment.until_explored: expected true or false, got "
-                          f"{until_explored!r}")
-    if (sim_seconds is not None) + (episodes is not None) + until_explored != 1:
-        raise ConfigError(f"{where}: give exactly one stop rule: experiment.sim_seconds, "
-                          "experiment.episodes or experiment.until_explored = true")
-    if sim_seconds is not None and not (isinstance(sim_seconds, int | float) and sim_seconds > 0):
-        raise ConfigError(f"{where}: experiment.sim_seconds: {sim_seconds!r} is out of range; "
-                          "use a positive number")
-    if episodes is not None and not (isinstance(episodes, int) and episodes >= 1):
-        raise ConfigError(f"{where}: experiment.episodes: {episodes!r} is out of range; "
-                          "use a positive integer")
-    max_sim = ex.get("max_sim_seconds", 3600.0)
-    if not (isinstance(max_sim, int | float) and max_sim > 0):
-        raise ConfigError(f"{where}: experiment.max_sim_seconds: {max_sim!r} is out of range")
     conds_raw = data.get("conditions")
     if not isinstance(conds_raw, dict) or not conds_raw:
         raise ConfigError(f"{where}: at least one [conditions.NAME] table is required")
@@ -218,39 +210,28 @@ def load(path: str | Path) -> Experiment:
             raise ConfigError(str(e)) from None
         conditions.append(Condition(name, dict(_flatten(overrides)), sc, raw))
     names = [c.name for c in conditions]
-    compare = ex.get("compare", names[:2] if len(names) >= 2 else None)
-    if compare is not None:
-        if (not isinstance(compare, list) or len(compare) != 2
-                or any(c not in names for c in compare)):
-            raise ConfigError(f"{where}: experiment.compare: {compare!r} must name two of the "
-                              f"conditions {', '.join(names)}")
-        compare = (compare[0], compare[1])
+    compare = ex.compare if ex.compare is not None else tuple(names[:2]) if len(names) >= 2 else None
+    if compare is not None and any(c not in names for c in compare):
+        raise ConfigError(f"{where}: experiment.compare: {list(compare)!r} must name two of the "
+                          f"conditions {', '.join(names)}")
     thesis = data.get("thesis", {})
     if not isinstance(thesis, dict) or any(
             k not in METRICS + PLOTS or not isinstance(v, dict) for k, v in thesis.items()):
         raise ConfigError(f"{where}: [thesis.METRIC] tables must name a metric or plot of "
                           f"{', '.join(dict.fromkeys(METRICS + PLOTS))}")
-    max_idx = ex.get("max_episode_index")
-    engine = ex.get("engine", "inproc")
-    if engine not in ("inproc", "fleet"):
-        raise ConfigError(f"{where}: experiment.engine: {engine!r} is not allowed; use 'inproc' or "
-                          "'fleet'")
-    if engine == "inproc":
+    if ex.engine == "inproc":
         realtime = [c.name for c in conditions if c.scenario.world.clock != "lockstep"]
         if realtime:
             raise ConfigError(f"{where}: experiment.engine = 'inproc' runs lockstep only; condition "
                               f"{realtime[0]!r} has another world.clock (use engine = 'fleet')")
     return Experiment(
-        name=ex["name"], path=p.resolve(), scenario_path=scen_path, seeds=_seeds(
-            ex.get("seeds", 10), where), conditions=tuple(conditions),
-        sim_seconds=float(sim_seconds) if sim_seconds is not None else None,
-        episodes=episodes, until_explored=until_explored, max_sim_seconds=float(max_sim),
-        compare=compare,
-        metrics=_names(ex.get("metrics", list(METRICS[:5])), METRICS, "metrics", where),
-        plots=_names(ex.get("plots", list(PLOTS[:4])), PLOTS, "plots", where),
+        name=ex.name, path=p.resolve(), scenario_path=scen_path,
+        seeds=ex.seeds if isinstance(ex.seeds, tuple) else tuple(range(1, ex.seeds + 1)),
+        conditions=tuple(conditions), sim_seconds=ex.sim_seconds, episodes=ex.episodes,
+        until_explored=ex.until_explored, max_sim_seconds=ex.max_sim_seconds, compare=compare,
+        metrics=ex.metrics, plots=ex.plots,
         thesis={k: {kk: str(vv) for kk, vv in v.items()} for k, v in thesis.items()},
-        description=str(ex.get("description", "")),
-        max_episode_index=int(max_idx) if max_idx is not None else None, engine=engine)
+        description=ex.description, max_episode_index=ex.max_episode_index, engine=ex.engine)
 
 
 def _flatten(table: dict, prefix: str = "") -> list[tuple[str, Any]]:

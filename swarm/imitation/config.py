@@ -7,13 +7,12 @@ every default is ours and says what it does.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-from swarm.params import check_fields, from_plain, param, to_plain
+from swarm.params import Params, param
 
 
 @dataclass(frozen=True)
-class ImitationConfig:
+class ImitationConfig(Params, key="imitator"):
     """How a robot watches the others and what it takes from them (§8.2–8.5)."""
 
     window: int = param(300, lo=2, hi=100_000, integer=True)
@@ -61,15 +60,3 @@ class ImitationConfig:
     """A recognised trace is imported when its approximated transition rewards (Eq. 5.11: the
     significant changes, not the steady reward rate) sum to at least this in absolute value
     (§8.5: "the approximated rewards are a valid indicator for the usefulness"; ours)."""
-
-    def __post_init__(self) -> None:
-        check_fields(self, "imitator")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for a checkpoint or a TOML table."""
-        return to_plain(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ImitationConfig:
-        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
-        return from_plain(cls, data, "imitator")

@@ -1,10 +1,10 @@
 """Configuration of the motivation layer: the `[motivation]` table of a scenario, and `build`.
 
 One drive per robot, as in the thesis' experiments: `push` (Eq. 7.2, §7.1) or `collect_deliver`
-(§8.6). `MotivationConfig` validates itself on construction, so loading it from TOML (or making
-it in code) fails at start with a `ConfigError` naming the key, the value and what is allowed;
-`check_drive` checks what needs the scenario's bases; `build_drive` and `build` make the drive and
-the layer.
+(§8.6). `MotivationConfig` is declared with `swarm.params` like every config table, so loading it
+from TOML (or making it in code) fails at start with a `ConfigError` naming the key, the value and
+what is allowed; `check_drive` checks what needs the scenario's bases; `build_drive` and `build`
+make the drive and the layer.
 
 Light on purpose: loading a scenario (swarm.config) imports this module, so it imports nothing of
 the layer itself (no numpy, no drives); `build_drive` and `build` import the layer when called.
@@ -12,13 +12,14 @@ the layer itself (no numpy, no drives); `build_drive` and `build` import the lay
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from swarm import params
 from swarm.errors import ConfigError
+from swarm.params import Invalid, Params, param
 
 if TYPE_CHECKING:
     from swarm.motivation.drives import Drive
@@ -49,81 +50,43 @@ def collect_reserve(collect_reward: float, base_values: Iterable[float]) -> floa
 
 _KEY = "motivation"
 
-# field -> (lower bound, whether the bound itself is allowed); None values skip the check
-_BOUNDS: dict[str, tuple[float, bool]] = {
-    "collect_reward": (0.0, True),
-    "threshold_reward": (0.0, False),
-    "threshold": (0.0, True),
-    "priority": (0.0, False),
-    "excitation": (0.0, True),
-    "initial": (0.0, True),
-}
-
 
 @dataclass(frozen=True)
-class MotivationConfig:
+class MotivationConfig(Params, key=_KEY):
     """The `[motivation]` table: which drive the robots have and its parameters (§4, §5.3)."""
 
-    drive: str = "collect_deliver"
+    drive: str = param("collect_deliver", choices=DRIVES)
     """Drive: "push" (Eq. 7.2, push an object to `goal_base`, §7.1) or "collect_deliver" (reward
     for collecting an object, then the base's value on delivery, §8.6)."""
-    goal_base: str | None = None
+    goal_base: str | None = param(None)
     """push: id of the goal base g; None = the scenario's only base."""
-    collect_reward: float = 10.0
+    collect_reward: float = param(10.0, lo=0.0)
     """collect_deliver: reward for collecting an object (§8.6.1: 10; §8.6.2: 0)."""
-    threshold_reward: float = THRESHOLD_REWARD
+    threshold_reward: float = param(THRESHOLD_REWARD, gt=0.0)
     """theta_R of Eq. 5.11 per simulated second: a faster change of mu is a transition reward,
     a slower one a reward rate (the thesis gives no value; see THRESHOLD_REWARD)."""
-    threshold: float = 0.0
+    threshold: float = param(0.0, lo=0.0)
     """mu^theta: the drive is satisfied (in its well-being region) when mu <= threshold (§4.2)."""
-    priority: float = 1.0
+    priority: float = param(1.0, gt=0.0)
     """Scale of the drive's mu^p (Eq. 4.5, hierarchy of needs §4.2.2); > 0."""
-    excitation: float | None = None
+    excitation: float | None = param(None, lo=0.0)
     """Rise of mu per simulated second (§4.2.1); None = the drive's own: push 0 (Eq. 7.2 has its
     own +0.01 per step), collect_deliver 0.1."""
-    initial: float | None = None
+    initial: float | None = param(None, lo=0.0)
     """mu before the first perception; None = push 0, collect_deliver 1000 * (collect_reward +
     best base value), the reserve its rewards are paid from."""
-    approach_gain: float = 0.01
+    approach_gain: float = param(0.01)
     """push: mu falls by this times the closing speed to the object in front (Eq. 7.2's 1/100;
     negative for the literal sign reading, see swarm.motivation.drives)."""
 
-    def __post_init__(self) -> None:
-        if not isinstance(self.drive, str) or self.drive not in DRIVES:
-            allowed = " | ".join(repr(d) for d in DRIVES)
-            raise ConfigError(f"{_KEY}.drive: {self.drive!r} is not allowed; use one of {allowed}")
-        if self.goal_base is not None and (not isinstance(self.goal_base, str) or not self.goal_base):
-            raise ConfigError(f"{_KEY}.goal_base: {self.goal_base!r} is not allowed; "
-                              "give a base id from world.bases")
-        for f in dataclasses.fields(self):
-            if f.name in ("drive", "goal_base"):
-                continue
-            value = getattr(self, f.name)
-            if value is None and f.name in ("excitation", "initial"):
-                continue
-            key = f"{_KEY}.{f.name}"
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ConfigError(f"{key}: expected a number, got {value!r}")
-            if not math.isfinite(value):
-                raise ConfigError(f"{key}: expected a finite number, got {value!r}")
-            if f.name in _BOUNDS:
-                lo, closed = _BOUNDS[f.name]
-                if value < lo or (value == lo and not closed):
-                    allowed = f">= {lo:g}" if closed else f"> {lo:g}"
-                    raise ConfigError(f"{key}: {value!r} is out of range; allowed {allowed}")
-            object.__setattr__(self, f.name, float(value))
+    def check(self) -> None:
+        if self.goal_base == "":
+            raise Invalid("goal_base", "'' is not allowed; give a base id from world.bases")
 
 
 def from_table(table: Mapping[str, object]) -> MotivationConfig:
     """A config from a parsed `[motivation]` TOML table; unknown keys are errors."""
-    if not isinstance(table, Mapping):
-        raise ConfigError(f"{_KEY}: expected a table, got {table!r}")
-    fields = [f.name for f in dataclasses.fields(MotivationConfig)]
-    unknown = sorted(set(table) - set(fields))
-    if unknown:
-        raise ConfigError(f"unknown key {_KEY}.{unknown[0]}; allowed keys here: "
-                          f"{', '.join(sorted(fields))}")
-    return MotivationConfig(**table)  # type: ignore[arg-type]
+    return params.build(MotivationConfig, table, _KEY)
 
 
 def _goal_base(cfg: MotivationConfig, bases: list[str]) -> str:

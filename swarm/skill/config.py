@@ -1,7 +1,8 @@
 """Parameters of the skill layer (§6, values of §7.3 where the thesis has one): one frozen dataclass.
 
-A robot's `[robots.skill]` table fills it (validated by `swarm.params`). The layer splits it into
-the parameters of its parts (`ManagerParams`, `ModelParams`, `MinimizerParams`). §7.3 fixes the
+A robot's `[robots.skill]` table fills it (validated by `swarm.params`). The layer derives the
+parameters of its parts from it (`ManagerParams`, `ModelParams`, `MinimizerParams`, each
+`from_config`), which declare the fields they share with it by `inherit`: one bound each. §7.3 fixes the
 degrees of freedom (2: forward speed and turn rate), the control function ("decrease"), the
 features (angle and distance to the object and the goal), the model kinds (polynomial up to
 degree 10, RBF with smoothing 0.001); everything else is our choice and says so.
@@ -12,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from swarm.params import check_fields, from_plain, param, to_plain
+from swarm.params import Invalid, Params, param
 
 FEATURES = ("angle", "distance", "height")
 OWN_MOTION = ("v", "w")
@@ -21,7 +22,7 @@ MODEL_KINDS = ("poly", "rbf")
 
 
 @dataclass(frozen=True)
-class SkillConfig:
+class SkillConfig(Params, key="skill"):
     """The skill layer of one robot (§6); defaults from §7.3 where the thesis has one."""
 
     features: tuple[str, ...] = param(FEATURES[:2], choices=FEATURES)
@@ -93,16 +94,28 @@ class SkillConfig:
     cobyla_maxiter: int = param(3, lo=0, hi=1000, integer=True)
     """Cap on COBYLA's evaluations after the grids (§6.2.3); 0 = grids only."""
     budget_ms: float = param(5.0, lo=0.1, hi=1000.0)
-    """Wall-time budget of one command in realtime mode (§6.2.3 "timeout"); unused in lockstep."""
+    """Meant as the wall-time budget of one command in realtime mode (§6.2.3 "timeout"), but read
+    by nothing: the minimizer's budget is `grid` and `cobyla_maxiter`. Accepted because resolved
+    run configs (config.toml) and skill checkpoints carry it."""
 
-    def __post_init__(self) -> None:
-        check_fields(self, "skill")
+    def check(self) -> None:
+        check_parts(self)
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for a checkpoint or a TOML table."""
-        return to_plain(self)
 
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> SkillConfig:
-        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
-        return from_plain(cls, data, "skill")
+def check_parts(p: Any) -> None:
+    """The rules between the skill table's fields that its parts (ManagerParams, ModelParams)
+    need, checked on whichever has the fields, so that a bad table fails at load."""
+    names = set(p.__dataclass_fields__)
+    if "features" in names and not p.features:
+        raise Invalid("features", "[]; give at least one feature name")
+    if "controls" in names and not p.controls:
+        raise Invalid("controls", "empty; give at least one of " + ", ".join(CONTROLS))
+    for name in ("features", "controls"):
+        values = getattr(p, name, ())
+        if len(set(values)) != len(values):
+            raise Invalid(name, f"{list(values)!r} names one twice")
+    if {"max_attempts", "reliable_after"} <= names and p.max_attempts < p.reliable_after:
+        raise Invalid("max_attempts", f"{p.max_attempts} is below reliable_after {p.reliable_after}; "
+                      "no skill could become reliable")
+    if "kinds" in names and not p.kinds:
+        raise Invalid("kinds", "empty; give at least one of " + ", ".join(MODEL_KINDS))

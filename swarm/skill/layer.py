@@ -138,15 +138,9 @@ class SkillLayer:
     def __init__(self, config: SkillConfig | None = None, n_actuators: int = 2) -> None:
         self.config = c = config or SkillConfig()
         self.n_actuators = int(n_actuators)
-        self.manager = SkillManager(ManagerParams(
-            features=c.features, controls=c.controls, max_errors=c.max_errors,
-            interest_window=c.interest_window, interest_ratio=c.interest_ratio,
-            reliable_after=c.reliable_after, max_attempts=c.max_attempts))
-        self.models = ModelManager(ModelParams(
-            kinds=c.kinds, score_window=c.score_window, max_degree=c.max_degree,
-            rbf_smoothing=c.rbf_smoothing, max_centers=c.max_centers))
-        self.minimizer = ErrorMinimizer(MinimizerParams(
-            bounds=((-1.0, 1.0),) * self.n_actuators, grid=c.grid, cobyla_maxiter=c.cobyla_maxiter))
+        self.manager = SkillManager(ManagerParams.from_config(c))
+        self.models = ModelManager(ModelParams.from_config(c))
+        self.minimizer = ErrorMinimizer(MinimizerParams.from_config(c, self.n_actuators))
         self.extremes = Extremes()
         self.mode = EXPLORATION
         self.actions: list[BoundSkill] = []

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from swarm.errors import ConfigError
-from swarm.params import check_field, from_plain, param, to_plain
+from swarm.params import Params, derive, inherit
+from swarm.skill.config import SkillConfig, check_parts
 from swarm.skill.functions import CONTROL_FUNCTIONS, BoundSkill, ErrorFunction, Skill, SkillError
 
 SCHEMA_VERSION = 1
@@ -44,49 +44,32 @@ CONTROLS = tuple(CONTROL_FUNCTIONS)
 
 
 @dataclass(frozen=True)
-class ManagerParams:
-    """Parameters of the skill manager (§6.2.1); §7.3's values where the thesis has one."""
+class ManagerParams(Params, key="skill"):
+    """Parameters of the skill manager (§6.2.1): the fields of `SkillConfig` of the same name,
+    declared there (defaults from §7.3, bounds); `from_config` takes them from a robot's config."""
 
-    features: tuple[str, ...] = field(default=("angle", "distance"))
+    features: tuple[str, ...] = inherit(SkillConfig, "features")
     """Perceptual features ID_p the skills may control (§6.1.3; §7.3, Eq. 7.6: angle, distance)."""
-    controls: tuple[str, ...] = param(("decrease",), choices=CONTROLS)
+    controls: tuple[str, ...] = inherit(SkillConfig, "controls")
     """Control functions of the generated skills (§6.3; §7.3 uses only "decrease", Eq. 7.5)."""
-    max_errors: int = param(2, lo=1, integer=True)
+    max_errors: int = inherit(SkillConfig, "max_errors")
     """Largest number of error functions in a generated skill, N of Def. 6.4 (ours)."""
-    interest_window: int = param(20, lo=2, integer=True)
+    interest_window: int = inherit(SkillConfig, "interest_window")
     """n of Eq. 6.6: past values of an (object, feature) a new value is compared with (ours)."""
-    interest_ratio: float = param(4.0, lo=1.0)
+    interest_ratio: float = inherit(SkillConfig, "interest_ratio")
     """Factor by which the variance must grow to count as "≪" in Eq. 6.6 (ours)."""
-    reliable_after: int = param(3, lo=1, integer=True)
+    reliable_after: int = inherit(SkillConfig, "reliable_after")
     """Consecutive successes after which a skill is reliable and notified (§6.2.1.3; ours)."""
-    max_attempts: int = param(30, lo=1, integer=True)
+    max_attempts: int = inherit(SkillConfig, "max_attempts")
     """Training attempts after which a skill that is not reliable is given up (ours)."""
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "features", tuple(self.features))
-        object.__setattr__(self, "controls", tuple(self.controls))
-        if not self.features or not all(isinstance(f, str) and f for f in self.features):
-            raise ConfigError(f"skill.features: {list(self.features)!r}; give at least one feature name")
-        if not self.controls:
-            raise ConfigError("skill.controls: empty; give at least one of " + ", ".join(CONTROLS))
-        for name, values in (("features", self.features), ("controls", self.controls)):
-            if len(set(values)) != len(values):
-                raise ConfigError(f"skill.{name}: {list(values)!r} names one twice")
-        for f in self.__dataclass_fields__.values():
-            if f.name != "features":
-                check_field(f, getattr(self, f.name), f"skill.{f.name}")
-        if self.max_attempts < self.reliable_after:
-            raise ConfigError(f"skill.max_attempts: {self.max_attempts} is below reliable_after "
-                              f"{self.reliable_after}; no skill could become reliable")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data (lists, numbers, strings)."""
-        return to_plain(self)
+    def check(self) -> None:
+        check_parts(self)
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> ManagerParams:
-        """The parameters of `to_dict`; an unknown key is a ConfigError naming it."""
-        return from_plain(cls, dict(data), "skill")
+    def from_config(cls, config: SkillConfig) -> ManagerParams:
+        """The manager's parameters of a robot's skill config."""
+        return derive(cls, config)
 
 
 def generate(params: ManagerParams) -> list[Skill]:

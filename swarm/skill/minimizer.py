@@ -69,40 +69,43 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import minimize as scipy_minimize
 
+from swarm.params import Invalid, Params, derive, inherit, param
+from swarm.skill.config import SkillConfig
+
 ExpectedError = Callable[[np.ndarray], np.ndarray]
 Stage = Literal["grid", "fine", "cobyla", "fallback"]
 
 
 @dataclasses.dataclass(frozen=True)
-class MinimizerParams:
-    """Search space and budget of the error minimizer (§6.2.3)."""
+class MinimizerParams(Params, key="skill"):
+    """Search space and budget of the error minimizer (§6.2.3); `grid` and `cobyla_maxiter` are a
+    robot's `SkillConfig` fields (declared there, `inherit`), the rest is fixed (`from_config`)."""
 
-    bounds: tuple[tuple[float, float], ...] = ((-1.0, 1.0), (-1.0, 1.0))
+    bounds: tuple[tuple[float, float], ...] = param(((-1.0, 1.0), (-1.0, 1.0)))
     """(low, high) per actuator; default forward speed and turn rate as fractions of the robot's limits."""
-    grid: int = 11
+    grid: int = inherit(SkillConfig, "grid")
     """Points per actuator of the coarse grid (stage 1); 11 puts one on 0 and one every 0.2."""
-    fine: int = 7
+    fine: int = param(7, lo=0)
     """Points per actuator of the local fine grid around the coarse winner (stage 2); 0 or 1: no stage."""
-    fine_spacing: float = 1.0 / 3.0
+    fine_spacing: float = param(1.0 / 3.0, gt=0.0)
     """Spacing of the fine grid as a fraction of the coarse spacing (7 points at 1/3: one cell each side)."""
-    cobyla_maxiter: int = 3
+    cobyla_maxiter: int = inherit(SkillConfig, "cobyla_maxiter")
     """Cap on the new evaluations COBYLA may spend (stage 3; looked-up points are free); 0: no COBYLA."""
-    cobyla_gain: float = 0.001
+    cobyla_gain: float = param(0.001, lo=0.0)
     """Run COBYLA only if the fine grid lowered the error by at least this fraction; 0: always."""
-    rhobeg: float | None = None
+    rhobeg: float | None = param(None)
     """COBYLA's initial trust-region radius; None: the fine-grid spacing."""
-    tol: float = 1e-4
+    tol: float = param(1e-4)
     """COBYLA's final trust-region radius (scipy's `tol`)."""
 
-    def __post_init__(self) -> None:
-        if not self.bounds or any(len(b) != 2 or not b[0] < b[1] for b in self.bounds):
-            raise ValueError(f"bounds must be (low, high) pairs with low < high, got {self.bounds!r}")
-        if self.grid < 2:
-            raise ValueError(f"grid must be >= 2, got {self.grid}")
-        if self.fine < 0 or self.cobyla_maxiter < 0:
-            raise ValueError("fine and cobyla_maxiter must be >= 0")
-        if not self.fine_spacing > 0 or self.cobyla_gain < 0:
-            raise ValueError("fine_spacing must be > 0 and cobyla_gain >= 0")
+    def check(self) -> None:
+        if not self.bounds or any(not b[0] < b[1] for b in self.bounds):
+            raise Invalid("bounds", f"{self.bounds!r}; give (low, high) pairs with low < high")
+
+    @classmethod
+    def from_config(cls, config: SkillConfig, n_actuators: int) -> MinimizerParams:
+        """The minimizer of a robot's skill config, over `n_actuators` commands in [-1, 1] each."""
+        return derive(cls, config, bounds=((-1.0, 1.0),) * n_actuators)
 
 
 @dataclasses.dataclass(frozen=True)

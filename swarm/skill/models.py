@@ -64,7 +64,6 @@ Choices where the thesis is open:
 
 from __future__ import annotations
 
-import dataclasses
 import logging
 import math
 from collections import deque
@@ -79,12 +78,12 @@ from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
 
-from swarm.errors import ConfigError, SwarmError
-from swarm.params import check_field, from_plain, param, to_plain
+from swarm.errors import SwarmError
+from swarm.params import Params, derive, inherit, param
+from swarm.skill.config import MODEL_KINDS, SkillConfig, check_parts
 
 log = logging.getLogger(__name__)
 
-MODEL_KINDS = ("poly", "rbf")
 FORMAT_VERSION = 1
 RIDGE_ALPHA = 1e-8
 """Ridge penalty of the polynomial fit: just enough to make rank-deficient bases solvable."""
@@ -96,14 +95,15 @@ class ModelError(SwarmError):
 
 
 @dataclass(frozen=True)
-class ModelParams:
-    """The model manager (§6.2.2) and its regressors (§7.3); thesis values where it has one."""
+class ModelParams(Params, key="skill"):
+    """The model manager (§6.2.2) and its regressors (§7.3); thesis values where it has one. The
+    fields a robot's `SkillConfig` has too are declared there (`inherit`); `from_config`."""
 
-    kinds: tuple[str, ...] = param(MODEL_KINDS, choices=MODEL_KINDS)
+    kinds: tuple[str, ...] = inherit(SkillConfig, "kinds")
     """Regression kinds generated per input set (§7.3: polynomials and RBF)."""
-    score_window: int = param(50, lo=1, hi=100_000, integer=True)
+    score_window: int = inherit(SkillConfig, "score_window")
     """n of the score, Eq. 6.8: the last n predictions count (ours)."""
-    max_degree: int = param(10, lo=1, hi=10, integer=True)
+    max_degree: int = inherit(SkillConfig, "max_degree")
     """Largest polynomial degree (§7.3: ten)."""
     min_improvement: float = param(0.05, lo=0.0, hi=1.0)
     """Early stopping: a degree must lower the validation MSE by this fraction to count (ours)."""
@@ -114,12 +114,12 @@ class ModelParams:
     """Early stopping: every k-th sample is held out for validation (ours)."""
     max_terms_fraction: float = param(0.5, lo=0.01, hi=1.0)
     """Early stopping: skip degrees with more terms than this fraction of the training samples (ours)."""
-    rbf_smoothing: float = param(1e-3, lo=0.0)
+    rbf_smoothing: float = inherit(SkillConfig, "rbf_smoothing")
     """Smoothing constant rho of the RBF model (§7.3: 0.001)."""
     rbf_degree: int = param(0, lo=0, hi=2, integer=True)
     """Degree of the polynomial tail RBFInterpolator adds (ours: 0, the minimum for the
     multiquadric and nearest to the thesis' tail-less Rbf; 1 adds a linear tail)."""
-    max_centers: int = param(300, lo=2, hi=5000, integer=True)
+    max_centers: int = inherit(SkillConfig, "max_centers")
     """Most recent samples an RBF model keeps as centres (ours: bounds its cost)."""
     min_samples: int = param(15, lo=2, hi=100_000, integer=True)
     """Samples a model collects (all experiences) before it is first fitted (ours)."""
@@ -143,23 +143,13 @@ class ModelParams:
     angular: tuple[str, ...] = param(("angle",))
     """Features that wrap around at +-pi (ours: the bearing "angle" of §7.3)."""
 
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            if f.name != "angular":
-                check_field(f, getattr(self, f.name), f"skill.{f.name}")
-        if not self.kinds:
-            raise ConfigError("skill.kinds: empty; give at least one of poly, rbf")
-        if not all(isinstance(a, str) for a in self.angular):
-            raise ConfigError(f"skill.angular: {self.angular!r}; expected feature names")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data for a checkpoint or a TOML table."""
-        return to_plain(self)
+    def check(self) -> None:
+        check_parts(self)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> ModelParams:
-        """The params of `to_dict`; an unknown key is a ConfigError naming it."""
-        return from_plain(cls, data, "skill")
+    def from_config(cls, config: SkillConfig) -> ModelParams:
+        """The model manager's parameters of a robot's skill config."""
+        return derive(cls, config)
 
 
 def wrap(a: np.ndarray | float) -> np.ndarray:

@@ -1,18 +1,16 @@
 """Parameters of the strategy layer (§5, defaults from §7.2) in one frozen dataclass.
 
-Every field carries `lo`/`hi`/`choices` in its metadata, the convention of `swarm.config`, so the
-scenario loader can validate a `[robots.strategy]` table generically; `__post_init__` checks the
-same bounds, so a `StrategyConfig` built in code is never invalid either. Where §7.2 gives a value
-it is the default; everything else is our choice and says so.
+Every field is declared with `swarm.params.param` (bounds, choices), so a `[robots.strategy]`
+table and a `StrategyConfig` built in code are checked by the same code (`swarm.params`). Where
+§7.2 gives a value it is the default; everything else is our choice and says so.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
-from swarm.errors import ConfigError, SwarmError
-from swarm.params import check_fields, from_plain, param, to_plain
+from swarm.errors import SwarmError
+from swarm.params import Invalid, Params, param
 
 HEURISTIC_NAMES = ("failure", "transition", "reward", "simplification")
 
@@ -26,7 +24,7 @@ _p = param
 
 
 @dataclass(frozen=True)
-class StrategyConfig:
+class StrategyConfig(Params, key="strategy"):
     """The strategy layer of one motivation (§5); defaults from §7.2 where the thesis has one."""
 
     beta: float = _p(0.1, lo=1e-9, hi=100.0)
@@ -135,16 +133,6 @@ class StrategyConfig:
     theta_t: float = _p(2.0, lo=0.0)
     """Sample frequency: trigger when this many seconds passed since the last trigger (§5.6, empirical)."""
 
-    def __post_init__(self) -> None:
-        check_fields(self, "strategy")
-        if self.heuristics and len(set(self.heuristics)) != len(self.heuristics):
-            raise ConfigError(f"strategy.heuristics: {list(self.heuristics)!r} names one twice")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data (lists, numbers, strings, None) for a checkpoint or a TOML table."""
-        return to_plain(self)
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> StrategyConfig:
-        """The config of `to_dict`; an unknown key is a ConfigError naming it."""
-        return from_plain(cls, data, "strategy")
+    def check(self) -> None:
+        if len(set(self.heuristics)) != len(self.heuristics):
+            raise Invalid("heuristics", f"{list(self.heuristics)!r} names one twice")

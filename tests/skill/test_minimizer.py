@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from swarm.errors import ConfigError
 from swarm.skill.minimizer import ErrorMinimizer, MinimizerParams, Result, box_grid, unbounded
 
 
@@ -176,9 +177,9 @@ def test_other_actuator_counts_and_bounds():
 def test_bad_model_output_and_bad_params_are_errors():
     with pytest.raises(ValueError, match="values"):
         ErrorMinimizer().minimize(lambda m: np.zeros(3))
-    with pytest.raises(ValueError, match="bounds"):
+    with pytest.raises(ConfigError, match="skill.bounds"):
         MinimizerParams(bounds=((1.0, -1.0),))
-    with pytest.raises(ValueError, match="grid"):
+    with pytest.raises(ConfigError, match="skill.grid: 1 is out of range"):
         MinimizerParams(grid=1)
 
 
