@@ -28,7 +28,7 @@ _TICKS_PER_S = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 def scale_scenario(sc: Scenario, n: int, **robot: object) -> Scenario:
     """The scenario with n copies of its first robot (random places; `robot` overrides fields of
     the copies, e.g. controller="learning") and at least n objects."""
-    template = dataclasses.replace(sc.robots[0], position=None, yaw=None, count=1, **robot)
+    template = dataclasses.replace(sc.robots[0], position=None, yaw=None, count=1)
     robots = tuple(dataclasses.replace(template, id=f"b{i}") for i in range(1, n + 1))
     have = sum(o.count for o in sc.world.objects)
     objects = sc.world.objects
@@ -36,9 +36,13 @@ def scale_scenario(sc: Scenario, n: int, **robot: object) -> Scenario:
         objects = (*objects, ObjectConfig(count=n - have))
     world = dataclasses.replace(sc.world, objects=objects, clock="lockstep")
     out = dataclasses.replace(sc, robots=robots, world=world)
-    if robot:  # checked as a scenario file is (ConfigError naming the key and what is allowed)
-        cfgmod.from_dict(cfgmod.to_dict(out), "the benchmark's robots")
-    return out
+    if not robot:
+        return out
+    # the overrides are checked as a scenario file is (ConfigError naming the key and what is allowed)
+    data = cfgmod.to_dict(out)
+    for table in data["robots"]:
+        table.update(robot)
+    return cfgmod.from_dict(data, "the benchmark's robots")
 
 
 def cpu_seconds(pid: int) -> float | None:

@@ -67,7 +67,7 @@ class _Files:
     """The run directory's files, written as a fleet's supervisor and processes write them."""
 
     def __init__(self, run_dir: Path, scenario: Scenario, seed: int) -> None:
-        from swarm.fleet.supervisor import event_record, status_record, truth_record
+        from swarm.fleet.recorder import event_record, status_record, truth_record
 
         self.dir = run_dir
         self.paths = paths = RunDir(run_dir)

@@ -50,17 +50,20 @@ class Child:
     restarts: int = 0
     started: float = 0.0
     exit_codes: list[int] = field(default_factory=list)
-    _terminated: bool = False
+    terminated: bool = False
+    """SIGTERM was sent to its current process (by `terminate` or `stop`): it is meant to end."""
+    env: dict[str, str] = field(default_factory=lambda: dict(THREAD_ENV))
+    """What it has in its environment besides the supervisor's (and `PARENT_ENV`)."""
 
     def start(self) -> None:
-        env = {**os.environ, **THREAD_ENV, PARENT_ENV: str(os.getpid())}
+        env = {**os.environ, **self.env, PARENT_ENV: str(os.getpid())}
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.log_path, "ab") as out:
             self.proc = subprocess.Popen(
                 self.argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 env=env, start_new_session=True)
         self.started = time.monotonic()
-        self._terminated = False
+        self.terminated = False
 
     def poll(self) -> int | None:
         return None if self.proc is None else self.proc.poll()
@@ -71,9 +74,9 @@ class Child:
 
     def terminate(self) -> None:
         """Send SIGTERM once (a second one could land in the child's interpreter teardown)."""
-        if self.proc is not None and self.proc.poll() is None and not self._terminated:
+        if self.proc is not None and self.proc.poll() is None and not self.terminated:
             self.proc.terminate()
-            self._terminated = True
+            self.terminated = True
 
     def kill(self) -> int | None:
         """SIGKILL (a hung process does not answer SIGTERM) and reap it; its exit code."""

@@ -16,6 +16,11 @@ end, on Ctrl-C or when the wall-clock limit is hit, and writes `summary.json`.
 A death is noticed by polling the child (every 50 ms) and by its liveliness token going away
 (milliseconds after a SIGKILL, NOTES.md); the restart is written to `events.jsonl` with the
 exit code.
+
+In parts: what is started (argv, environment, credentials) is a plan (swarm/fleet/plan.py), what
+is written to the run directory a recorder's (swarm/fleet/recorder.py), and whether a child
+that exits is restarted, given up or fails the run a restart policy's (swarm/fleet/restart.py),
+all three tested without processes; `Supervisor.run` is the loop that polls and acts.
 """
 
 from __future__ import annotations
@@ -27,16 +32,17 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from swarm import config as cfgmod
 from swarm.bus.node import Node
-from swarm.bus.security import write_credentials
-from swarm.bus.session import client_endpoint, client_spec, free_tcp_endpoint
+from swarm.bus.security import Credentials, write_credentials
+from swarm.bus.session import free_tcp_endpoint
 from swarm.config import Scenario
 from swarm.errors import BusError, ConfigError
-from swarm.fleet.spawn import Child, swarm_argv
+from swarm.fleet.plan import FleetPlan, plan_fleet
+from swarm.fleet.recorder import Recorder
+from swarm.fleet.restart import RESTART, RestartPolicy, exit_status, wall_limit_reached, world_code_fails_run
+from swarm.fleet.spawn import Child
 from swarm.fleet.summary import build_summary
 from swarm.protocol import RobotStatus, Truth, WorldEvent
-from swarm.rundir import RunDir, append_jsonl, atomic_write_json
 
 log = logging.getLogger(__name__)
 
@@ -70,26 +76,6 @@ class RobotView:
     hangs: int = 0
 
 
-def event_record(ev: WorldEvent) -> dict:
-    """The events.jsonl line of an event (wall clock in its own field, `wall`)."""
-    return {"kind": ev.kind, "tick": ev.tick, "t": round(ev.t, 6), "robot": ev.robot,
-            "object": ev.object, "base": ev.base, "detail": ev.detail, "wall": ev.wall}
-
-
-def truth_record(tr: Truth) -> dict:
-    """The truth.jsonl line of a ground-truth message (for `swarm replay --gif`)."""
-    return {"tick": tr.tick, "t": round(tr.t, 6),
-            "robots": [[r.id, round(r.x, 4), round(r.y, 4), round(r.yaw, 4), r.led] for r in tr.robots],
-            "objects": [[o.id, round(o.x, 4), round(o.y, 4), round(o.z, 4)] for o in tr.objects]}
-
-
-def status_record(st: RobotStatus) -> dict:
-    """The status.jsonl line of a robot status (telemetry: may miss a message under load)."""
-    return {"id": st.id, "tick": st.tick, "t": round(st.t, 6), "controller": st.controller,
-            "state": st.state, "deliveries": st.deliveries, "led": st.led,
-            "dropped": st.dropped, "restarts": st.restarts, "extra": st.extra}
-
-
 def imitation_cell(extra: dict[str, float]) -> str:
     """"attempts / traces / imported interactions" from a status' extra, "" if it does not imitate."""
     if "imitation_attempts" not in extra:
@@ -98,8 +84,6 @@ def imitation_cell(extra: dict[str, float]) -> str:
                     ("imitation_attempts", "imitation_traces", "imitation_interactions"))
 
 
-ROUTER_RESTARTS = 5
-"""Most restarts of the router process in one run."""
 ROUTER_START_TIMEOUT = 20.0
 """Wall seconds the router process has to start listening."""
 
@@ -185,7 +169,9 @@ def pick_listen(listen: str | None) -> str:
 
 
 class Supervisor:
-    """Runs one fleet to completion; `run()` returns the process exit code."""
+    """Runs one fleet to completion; `run()` returns the process exit code. What it starts is
+    a `FleetPlan` (swarm/fleet/plan.py), what it writes a `Recorder`'s (swarm/fleet/recorder.py),
+    and when it restarts a child a `RestartPolicy`'s (swarm/fleet/restart.py)."""
 
     def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
                  sim_seconds: float | None = None, wall_seconds: float | None = None,
@@ -197,7 +183,8 @@ class Supervisor:
             raise ConfigError("bus.security: secure mode writes its own zenoh configs; drop bus.zenoh_config")
         """Secure mode (swarm/bus/security.py): credentials per process, authentication, ACL."""
         self.run_dir = run_dir
-        self.paths = RunDir(run_dir)
+        self.recorder = Recorder(run_dir)
+        self.paths = self.recorder.paths
         self.seed = seed
         self.sim_seconds = sim_seconds
         self.wall_seconds = wall_seconds
@@ -213,6 +200,8 @@ class Supervisor:
                      "root_ca": sec.tls_root_ca} if self.secure and sec.tls_certificate else None)
         if self.tls and self.listen.startswith("tcp/"):
             self.listen = "tls/" + self.listen[4:]
+        self.policy = RestartPolicy.of(scenario)
+        self.plan: FleetPlan | None = None
         self.on_update = on_update
         self.views = {r: RobotView(r) for r in scenario.robot_ids}
         self.world_alive = False
@@ -224,7 +213,6 @@ class Supervisor:
         self.end_wall: float | None = None
         self._lock = threading.Lock()
         self._ended = threading.Event()
-        self._events_file = None
         self._publish_event = None  # the supervisor/events publisher, once the bus is open
         self.failures: list[str] = []
         self.restart_events: list[dict] = []
@@ -234,7 +222,7 @@ class Supervisor:
 
     def _on_event(self, _key: str, ev: WorldEvent) -> None:
         with self._lock:
-            append_jsonl(self._events_file, event_record(ev), flush=True)
+            self.recorder.event(ev)
             self.tick, self.sim_t = ev.tick, ev.t
             v = self.views.get(ev.robot)
             if ev.kind == "delivered":
@@ -261,7 +249,7 @@ class Supervisor:
             return
         now = time.monotonic()
         with self._lock:
-            append_jsonl(self._status_file, status_record(st))
+            self.recorder.status(st)
             if v._tick >= 0 and st.tick > v._tick and now > v._wall:
                 v.ticks_per_s = (st.tick - v._tick) / (now - v._wall)
             v._tick, v._wall = st.tick, now
@@ -272,9 +260,7 @@ class Supervisor:
 
     def _on_truth(self, _key: str, tr: Truth) -> None:
         with self._lock:
-            # flushed: followed live by `swarm view RUN_DIR --follow`
-            append_jsonl(self._truth_file, truth_record(tr), flush=True)
-            self._status_file.flush()
+            self.recorder.truth(tr)
             self.tick, self.sim_t = max(self.tick, tr.tick), max(self.sim_t, tr.t)
 
     def _on_alive(self, role: str, ident: str, present: bool) -> None:
@@ -292,14 +278,134 @@ class Supervisor:
 
     # ------------------------------------------------------------------ running
 
-    def _write_processes(self, children: list[Child]) -> None:
-        data = {c.name: {"pid": c.pid, "restarts": c.restarts, "argv": c.argv} for c in children}
-        atomic_write_json(self.paths.processes, data, indent=1)
+    def run(self) -> int:
+        """Run the fleet to its end; the exit code (0, 1 on a failure, 130/143 on a signal)."""
+        self.recorder.make_dirs()
+        # The router first: if it cannot open (port in use), nothing of a run is left behind
+        # and the same --run-dir can be used again.
+        check_listen_free(self.listen)
+        creds = (write_credentials(self.run_dir, self.sc.bus.fleet, list(self.sc.robot_ids), self.tls)
+                 if self.secure else None)
+        router = self._start_router(creds)
+        node = self._open_session(router)
+        self.recorder.open(self.sc, self.seed)
+        self._subscribe(node)
+        world = self.plan.world.child()
+        robots = {r: p.child() for r, p in self.plan.robots.items()}
+        children = [router, world, *robots.values()]
+        signalled: int | None = None
+        restore = _signals_raise_interrupt()
+        try:
+            for c in children[1:]:  # the router is already running
+                c.start()
+            self.recorder.processes(children)
+            while not self._ended.is_set() and self._poll(router, world, robots, children):
+                pass
+        except Interrupted as e:
+            signalled = e.signum
+            self._interrupted(world)
+        finally:
+            world_code = self._stop_all(node, router, world, robots)
+        interrupted = signalled is not None
+        if world_code_fails_run(world_code, self.failures, interrupted):
+            self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
+        self.summary = build_summary(self, children, interrupted)
+        self.recorder.summary(self.summary)
+        restore()
+        return exit_status(signalled, self.failures)
+
+    def _poll(self, router: Child, world: Child, robots: dict[str, Child], children: list[Child]) -> bool:
+        """One round of the loop: the wall-clock limit, the world, the router, the robots;
+        False when the run has failed."""
+        if wall_limit_reached(self.started_wall, time.monotonic(), self.wall_seconds):
+            world.terminate()  # the world finishes its tick and sends `end`
+        code = world.poll()
+        if code is not None and not self._ended.wait(1.0):
+            if self.policy.world.after_exit(world.restarts, world.terminated) == RESTART:
+                self._restart_world(world, code, children)
+                return True
+            self.failures.append(f"world exited with code {code} before the end "
+                                 f"(see {world.log_path})")
+            return False
+        if router.poll() is not None and not self._ended.is_set():
+            self._restart_router(router, children)
+        for rid, c in robots.items():
+            self._check_robot(rid, c, children)
+        if self.on_update:
+            self.on_update(self)
+        self._ended.wait(0.05)
+        return True
+
+    def _interrupted(self, world: Child) -> None:
+        """Ctrl-C or SIGTERM: let the world finish its tick and send `end`."""
+        _ignore_signals()  # a second Ctrl-C must not cut the clean-up short
+        world.terminate()
+        if world.poll() is None:
+            self._ended.wait(10.0)
+
+    def _stop_all(self, node: Node, router: Child, world: Child, robots: dict[str, Child]) -> int | None:
+        """Stop every process and close the bus and the files; the world's exit code."""
+        for c in robots.values():  # all at once, then wait for each
+            c.terminate()
+        for c in robots.values():
+            c.stop(timeout=3.0)
+        # after `end` the world exits by itself; a SIGTERM during its interpreter's
+        # teardown would kill it with the default action, so give it time first
+        world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
+        self._publish_event = None
+        node.close()
+        router.stop(timeout=3.0)
+        self.recorder.close()
+        return world_code
+
+    def _start_router(self, creds: Credentials | None) -> Child:
+        """Plan the fleet, start the router child and wait until it listens. With a picked
+        endpoint, one that another process took between the check and the bind (two fleets
+        starting at once) is replaced by a free port, up to three times (the fleet planned
+        again); a given endpoint is used as it is."""
+        for attempt in range(4):
+            self.plan = plan_fleet(self.sc, self.run_dir, listen=self.listen, seed=self.seed,
+                                   sim_seconds=self.sim_seconds, episodes=self.episodes,
+                                   until_explored=self.until_explored, creds=creds)
+            router = self.plan.router.child()
+            ready = router_ready_lines(router)
+            router.start()
+            try:
+                wait_listening(self.listen, router, ROUTER_START_TIMEOUT, ready)
+                return router
+            except BusError as e:
+                router.stop(timeout=3.0)
+                if not (self._auto_listen and "address already in use" in str(e) and attempt < 3):
+                    raise
+            proto = self.listen.partition("/")[0]
+            self.listen = f"{proto}/{free_tcp_endpoint().partition('/')[2]}"
+            log.warning("the router's port was taken meanwhile; using %s", self.listen)
+        raise AssertionError("unreachable")
+
+    def _open_session(self, router: Child) -> Node:
+        """The supervisor's own session on the router (the router stopped if it cannot open)."""
+        try:
+            node = Node(self.plan.session, self.sc.bus.fleet)
+        except BaseException:
+            router.stop(timeout=3.0)
+            raise
+        self.router = router
+        return node
+
+    def _subscribe(self, node: Node) -> None:
+        """Events, statuses, truth and liveliness in; the supervisor's own events out."""
+        keys = node.keys
+        node.subscribe(keys.events(), WorldEvent, self._on_event)
+        node.subscribe(keys.all_status(), RobotStatus, self._on_status)
+        node.subscribe(keys.truth(), Truth, self._on_truth)
+        node.watch_alive(keys.all_alive(), self._on_alive)
+        self._publish_event = node.publisher(keys.supervisor_events(), lossless=False).put
+        node.declare_alive("supervisor", "up")
 
     def _own_event(self, ev: WorldEvent) -> None:
         """An event the supervisor made (under the lock): into events.jsonl, and onto
         supervisor/events for the monitors (a lost one is only lost to them)."""
-        append_jsonl(self._events_file, event_record(ev), flush=True)
+        self.recorder.event(ev)
         if self._publish_event is not None:
             try:
                 self._publish_event(ev)
@@ -313,32 +419,11 @@ class Supervisor:
             self._own_event(ev)
             self.views[rid].restarts = child.restarts
 
-    def _start_router(self, router_args: list[str], log_path: Path) -> Child:
-        """Start the router child and wait until it listens. With a picked endpoint, one that
-        another process took between the check and the bind (two fleets starting at once) is
-        replaced by a free port, up to three times; a given endpoint is used as it is."""
-        for attempt in range(4):
-            router = Child("router", swarm_argv(*router_args), log_path)
-            ready = router_ready_lines(router)
-            router.start()
-            try:
-                wait_listening(self.listen, router, ROUTER_START_TIMEOUT, ready)
-                return router
-            except BusError as e:
-                router.stop(timeout=3.0)
-                if not (self._auto_listen and "address already in use" in str(e) and attempt < 3):
-                    raise
-            proto = self.listen.partition("/")[0]
-            self.listen = f"{proto}/{free_tcp_endpoint().partition('/')[2]}"
-            router_args[router_args.index("--listen") + 1] = self.listen
-            log.warning("the router's port was taken meanwhile; using %s", self.listen)
-        raise AssertionError("unreachable")
-
     def _restart_router(self, router: Child, children: list[Child]) -> None:
         """The router died: start it again on the same endpoint; the sessions reconnect."""
         code = router.poll()
         router.exit_codes.append(code)
-        if router.restarts >= ROUTER_RESTARTS:
+        if self.policy.router.after_exit(router.restarts) != RESTART:
             self.failures.append(f"router exited with code {code} {router.restarts + 1} times "
                                  f"(see {router.log_path})")
             self._ended.set()
@@ -351,32 +436,27 @@ class Supervisor:
                         detail={"exit_code": float(code), "restarts": float(router.restarts), "router": 1.0})
         with self._lock:
             self._own_event(ev)
-        self._write_processes(children)
+        self.recorder.processes(children)
 
-    def _restart_world(self, world: Child, world_args: list[str], code: int, children: list[Child]) -> None:
+    def _restart_world(self, world: Child, code: int, children: list[Child]) -> None:
         """The world died before the end: start it again from its last snapshot, with the clock
-        after every tick anyone can have seen (the last truth or event tick + truth_every + 1:
-        in realtime the truth of a tick goes out after its perceptions)."""
+        after every tick anyone can have seen (`RestartPolicy.resume_tick`)."""
         world.exit_codes.append(code)
         world.restarts += 1
         with self._lock:
-            # after any tick a robot may have perceived: the newest event, truth or status tick
-            # (truth and status are lossy), plus one truth period, plus the tick whose
-            # perceptions may be out while its truth is not yet (realtime)
-            seen = max([self.tick, *(v.seen_tick for v in self.views.values())])
-            resume = seen + self.sc.world.truth_every + 1
+            resume = self.policy.resume_tick([self.tick, *(v.seen_tick for v in self.views.values())])
             for v in self.views.values():
                 v.late_since = None
         log.warning("world exited with code %s; restarting it from its snapshot at tick %d (%d)",
                     code, resume, world.restarts)
-        world.argv = swarm_argv(*world_args, "--resume-tick", str(resume))
+        world.argv = [*self.plan.world.argv, "--resume-tick", str(resume)]
         world.start()
         ev = WorldEvent("restart", self.tick, self.sim_t, robot="", wall=time.time(),
                         detail={"exit_code": float(code), "restarts": float(world.restarts),
                                 "world": 1.0, "resume_tick": float(resume)})
         with self._lock:
             self._own_event(ev)
-        self._write_processes(children)
+        self.recorder.processes(children)
 
     def _record_hang(self, child: Child, rid: str, late_for: float) -> None:
         log.warning("robot %s late for %.1f s without a status: hung; killing it", rid, late_for)
@@ -388,143 +468,28 @@ class Supervisor:
             v.hangs += 1
             v.late_since = None
 
-    def run(self) -> int:
-        """Run the fleet to its end; the exit code (0, 1 on a failure, 130/143 on a signal)."""
-        rd = self.run_dir
-        files = self.paths
-        files.logs.mkdir(parents=True, exist_ok=True)
-        bus = self.sc.bus
-        # The router first: if it cannot open (port in use), nothing of a run is left behind
-        # and the same --run-dir can be used again.
-        check_listen_free(self.listen)
-        creds = (write_credentials(rd, bus.fleet, list(self.sc.robot_ids), self.tls) if self.secure
-                 else None)
-        router_args = ["router", "--listen", self.listen]
-        if bus.multicast_scouting:
-            router_args.append("--multicast")
-        if creds:
-            router_args += ["--zenoh-config", str(creds.router)]
-        elif bus.zenoh_config:
-            router_args += ["--zenoh-config", bus.zenoh_config]
-        router = self._start_router(router_args, files.log("router"))
-        try:
-            node = Node(client_spec(client_endpoint(self.listen), connect_timeout=10.0,
-                                    multicast_scouting=bus.multicast_scouting,
-                                    config_file=creds.control["supervisor"] if creds
-                                    else bus.zenoh_config), bus.fleet)
-        except BaseException:
-            router.stop(timeout=3.0)
-            raise
-        self.router = router
-        resolved = cfgmod.merge(cfgmod.to_dict(self.sc), {"scenario": {"seed": self.seed}})
-        cfg_path = files.config
-        cfg_path.write_text(cfgmod.dumps_toml(resolved))
-        self._events_file = open(files.events, "a")
-        self._status_file = open(files.status, "a")
-        self._truth_file = open(files.truth, "a")
-        keys = node.keys
-        node.subscribe(keys.events(), WorldEvent, self._on_event)
-        node.subscribe(keys.all_status(), RobotStatus, self._on_status)
-        node.subscribe(keys.truth(), Truth, self._on_truth)
-        node.watch_alive(keys.all_alive(), self._on_alive)
-        self._publish_event = node.publisher(keys.supervisor_events(), lossless=False).put
-        node.declare_alive("supervisor", "up")
-        connect = client_endpoint(self.listen)
-        common = ["--connect", connect, "--seed", str(self.seed)]
-        world_args = ["world", str(cfg_path), *common, "--run-dir", str(rd)]
-        if creds:
-            world_args += ["--zenoh-config", str(creds.control["world"])]
-        if self.sim_seconds is not None:
-            world_args += ["--sim-seconds", str(self.sim_seconds)]
-        if self.episodes is not None:
-            world_args += ["--episodes", str(self.episodes)]
-        if self.until_explored:
-            world_args.append("--until-explored")
-        world = Child("world", swarm_argv(*world_args), files.log("world"))
-        own = {r: ["--zenoh-config", str(creds.robots[r])] if creds else [] for r in self.sc.robot_ids}
-        robots = {r: Child(r, swarm_argv("robot", str(cfg_path), "--id", r, *common,
-                                         "--run-dir", str(rd), *own[r]),
-                           files.log(f"robot-{r}")) for r in self.sc.robot_ids}
-        children = [router, world, *robots.values()]
-        signalled: int | None = None
-        restore = _signals_raise_interrupt()
-        try:
-            for c in children:
-                if c is not router:  # already running
-                    c.start()
-            self._write_processes(children)
-            while not self._ended.is_set():
-                started = self.started_wall
-                if (self.wall_seconds is not None and started is not None
-                        and time.monotonic() - started >= self.wall_seconds):
-                    world.terminate()  # the world finishes its tick and sends `end`
-                code = world.poll()
-                if code is not None and not self._ended.wait(1.0):
-                    if world.restarts < self.sc.world.restart_limit and not world._terminated:
-                        self._restart_world(world, world_args, code, children)
-                        continue
-                    self.failures.append(f"world exited with code {code} before the end "
-                                         f"(see {world.log_path})")
-                    break
-                if router.poll() is not None and not self._ended.is_set():
-                    self._restart_router(router, children)
-                for rid, c in robots.items():
-                    self._check_robot(rid, c, children)
-                if self.on_update:
-                    self.on_update(self)
-                self._ended.wait(0.05)
-        except Interrupted as e:
-            signalled = e.signum
-            _ignore_signals()  # a second Ctrl-C must not cut the clean-up short
-            world.terminate()
-            if world.poll() is None:
-                self._ended.wait(10.0)
-        finally:
-            for c in robots.values():  # all at once, then wait for each
-                c.terminate()
-            for c in robots.values():
-                c.stop(timeout=3.0)
-            # after `end` the world exits by itself; a SIGTERM during its interpreter's
-            # teardown would kill it with the default action, so give it time first
-            world_code = world.stop(timeout=15.0, grace=10.0 if self._ended.is_set() else 0.0)
-            self._publish_event = None
-            node.close()
-            router.stop(timeout=3.0)
-            self._events_file.close()
-            self._status_file.close()
-            self._truth_file.close()
-        interrupted = signalled is not None
-        if world_code not in (0, None) and not self.failures and not interrupted:
-            self.failures.append(f"world exited with code {world_code} (see {world.log_path})")
-        summary = build_summary(self, children, interrupted)
-        atomic_write_json(files.summary, summary, indent=2)
-        self.summary = summary
-        restore()
-        if interrupted:
-            return 128 + signalled
-        return 1 if self.failures else 0
-
     def _check_robot(self, rid: str, c: Child, children: list[Child]) -> None:
-        code = c.poll()
+        """A robot that exited, or is hung (then killed), is restarted or given up."""
         v = self.views[rid]
-        policy = self.sc.robot(rid)
-        with self._lock:  # status and events arrive on other threads
-            since = v.late_since
-            # hung: late on every tick of the last hang_limit wall seconds, up to the newest one
-            late_now = since is not None and self.tick - v.last_late_tick <= 1
-        if code is None and not v.failed and late_now and time.monotonic() - since > policy.hang_limit:
-            self._record_hang(c, rid, time.monotonic() - since)
-            code = c.kill()
-        if code is None or v.failed:
+        if v.failed:  # given up: its process stays down
             return
+        rule = self.policy.robots[rid]
+        code = c.poll()
+        if code is None:
+            with self._lock:  # status and events arrive on other threads
+                late_for = rule.hung_for(v.late_since, v.last_late_tick, self.tick, time.monotonic())
+            if late_for is None:
+                return
+            self._record_hang(c, rid, late_for)
+            code = c.kill()
         c.exit_codes.append(code)
-        if policy.restart == "always" and c.restarts < policy.restart_limit:
+        if rule.after_exit(c.restarts) == RESTART:
             c.restarts += 1
             log.warning("robot %s exited with code %s; restarting (%d)", rid, code, c.restarts)
             c.argv = _with_restarts(c.argv, c.restarts)
             c.start()
             self._record_restart(c, rid, code)
-            self._write_processes(children)
+            self.recorder.processes(children)
         else:
             v.failed = True
             v.state = "failed"

@@ -1,7 +1,7 @@
 """What `swarm view` shows, from a recorded run or from a live fleet, as the run files' records.
 
 The page receives the same three kinds of records in both cases, in the line format of the run
-directory (`truth.jsonl`, `status.jsonl`, `events.jsonl`; see swarm/fleet/supervisor.py), plus
+directory (`truth.jsonl`, `status.jsonl`, `events.jsonl`; see swarm/fleet/recorder.py), plus
 one `scene`: the arena, the bases with their colours and values, and the robots' ids and sizes.
 
 - `scene(sc)`: the scene of a scenario (a run's config.toml, or the config a live fleet was
@@ -199,7 +199,7 @@ class LiveFeed(_Feed):
 
     def start(self) -> None:
         from swarm.bus.node import Node
-        from swarm.fleet.supervisor import status_record, truth_record
+        from swarm.fleet.recorder import status_record, truth_record
         from swarm.protocol import Recognition, RobotStatus, Truth, WorldEvent
 
         if self._node is not None:
