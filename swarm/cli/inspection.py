@@ -41,7 +41,7 @@ def affordances(
 
     from rich.console import Console
 
-    from swarm.experiment.affordances import ETAS, compare, describe, tables
+    from swarm.experiment.affordances import ETAS, table_lines, tables
 
     etas = tuple(eta) if eta else ETAS
     check_objects(objects)
@@ -50,24 +50,12 @@ def affordances(
     console = Console()
     out = {}
     for rid, table in found.items():
-        console.print(f"[bold]{rid}[/]: robots in its table: {', '.join(table.robots())}")
-        for r in table.robots():
-            ids, rows = table.rows(r)
-            unknown = sum(table.unknown(r).values())
-            console.print(f"  {r}: {table.explored(r)} objects explored, {len(ids)} in the table, "
-                          f"{unknown} tests unknown")
-        if rid not in table.robots():
-            continue
-        nets, dist = compare(table, rid, etas, objects)
-        for r, net in nets.items():
-            console.print(f"  network of {r}:")
-            for line in describe(net):
-                console.print(f"    {line}")
-        for r, d in dist.items():
-            cells = "  ".join(f"eta {e:g}: {v:.3f}" for e, v in d["d_an"].items())
-            console.print(f"  D({rid}, {r}) on {d['objects'][0]} / {d['objects'][1]} objects ({objects}): "
-                          f"D_struct {d['d_struct']:g}, D_param {d['d_param']:.3f}; {cells}")
-        out[rid] = dist
+        head, lines, dist = table_lines(table, rid, etas, objects)
+        console.print(f"[bold]{rid}[/]: {head}")
+        for line in lines:
+            console.print(line)
+        if dist is not None:
+            out[rid] = dist
     if json_file:
         json_file.write_text(json.dumps(out, indent=2))
 
@@ -85,23 +73,19 @@ def imitation(
     the time span, the timeline of recognised skills (Figs. 8.7, 8.8) and what was imported."""
     from rich.console import Console
 
-    from swarm.experiment.recognition import logs
+    from swarm.experiment.recognition import last_recognitions, logs, recognition_lines
     from swarm.experiment.recognition import plot as draw
 
     found = _only(logs(run_dir), robot, "no imitation log; robots that imitate",
                   f"{run_dir}: no robot of this run imitated (imitation = true)")
     console = Console()
     for rid, entries in found.items():
-        console.print(f"[bold]{rid}[/]: {len(entries)} recognitions")
-        for e in entries:
-            seen = ", ".join(f"{a:.1f}-{b:.1f} {lab or '?'}" for a, b, lab in e["timeline"])
-            console.print(f"  {e['demonstrator']} {e['t_start']:.1f}-{e['t_end']:.1f} s, "
-                          f"{len(e['traces'])} traces, {e['imported']} imported: {seen}")
+        head, lines = recognition_lines(entries)
+        console.print(f"[bold]{rid}[/]: {head}")
+        for line in lines:
+            console.print(line)
     if plot is not None:
-        newest = max((e for es in found.values() for e in es), key=lambda e: e["t_end"], default=None)
-        who = demonstrator or (newest["demonstrator"] if newest else None)
-        last = {rid: [e for e in es if e["demonstrator"] == who] for rid, es in found.items()}
-        last = {rid: es[-1] for rid, es in last.items() if es}
+        who, last = last_recognitions(found, demonstrator)
         if not last:
             raise fail(f"--demonstrator {who!r}: no observer recognised anything of it")
         draw(plot, last, f"What the observers recognised of {who} (cf. Figs. 8.7, 8.8)")

@@ -5,7 +5,8 @@ keeps its affordance table in `knowledge/<id>.json` ("controller" -> "affordance
 and for every robot it watched, per object, T / F / untested-or-⊥ for each affordance, and how
 often a test came out ⊥. `tables` reads them; `compare` learns, from one robot's table, the
 affordance network of every robot in it (structural EM, §9.5) and that robot's D_AN to each
-(Eq. 9.29) for several eta, as the thesis' Tab. 9.6 lists them.
+(Eq. 9.29) for several eta, as the thesis' Tab. 9.6 lists them; `table_lines` is what
+`swarm affordances` prints of one robot's table.
 
 Which rows a compared pair's networks are learned from is `objects` (swarm/affordance/distance.py
 says why): "shared" (the default), both networks on the objects both robots were seen exploring;
@@ -87,6 +88,33 @@ def describe(net: AffordanceNetwork) -> list[str]:
         probs = " ".join(f"{p:.2f}" for p in net.p_true[n])
         lines.append(f"{n} | {', '.join(pa) or '-'}: {probs}")
     return lines
+
+
+def table_lines(table: AffordanceTable, me: str, etas: Sequence[float] = ETAS, objects: str = "shared"
+                ) -> tuple[str, list[str], dict[str, dict] | None]:
+    """What `swarm affordances` says of `me`'s table: (the robots in it, the lines to print under
+    that, `compare`'s distances). The lines give per robot in the table how many objects it was
+    seen exploring, how many of them are rows and how many tests came out unknown; then, if `me`
+    has rows of its own, the network of every robot (`describe`) and `me`'s distances to each
+    other robot; the distances are None if it has none."""
+    lines = []
+    for r in table.robots():
+        ids, _ = table.rows(r)
+        unknown = sum(table.unknown(r).values())
+        lines.append(f"  {r}: {table.explored(r)} objects explored, {len(ids)} in the table, "
+                     f"{unknown} tests unknown")
+    head = f"robots in its table: {', '.join(table.robots())}"
+    if me not in table.robots():
+        return head, lines, None
+    nets, dist = compare(table, me, etas, objects)
+    for r, net in nets.items():
+        lines.append(f"  network of {r}:")
+        lines += [f"    {line}" for line in describe(net)]
+    for r, d in dist.items():
+        cells = "  ".join(f"eta {e:g}: {v:.3f}" for e, v in d["d_an"].items())
+        lines.append(f"  D({me}, {r}) on {d['objects'][0]} / {d['objects'][1]} objects ({objects}): "
+                     f"D_struct {d['d_struct']:g}, D_param {d['d_param']:.3f}; {cells}")
+    return head, lines, dist
 
 
 TAB_9_6 = {0.1: (0.41, 3.45), 0.25: (0.34, 3.53), 0.5: (0.23, 3.69), 0.75: (0.11, 3.85), 0.9: (0.045, 3.94)}

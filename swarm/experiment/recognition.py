@@ -5,6 +5,7 @@ Every imitating robot keeps a log of its last recognitions in `knowledge/<id>.js
 (None where no skill explained the step) and the recognised traces. `logs` reads them; `plot`
 draws the timelines of one demonstrator's stretch as the thesis' figures do, one row per
 observer, a coloured bar per recognised skill and light grey where nothing was understood.
+`recognition_lines` and `last_recognitions` are what `swarm imitation` prints and plots.
 """
 
 from __future__ import annotations
@@ -37,6 +38,29 @@ def knowledge_sections(run_dir: Path, key: str) -> dict[str, object]:
 def logs(run_dir: Path) -> dict[str, list[dict]]:
     """Recognition logs per robot id, of every robot in the run that imitated."""
     return {r: list(s.get("log", [])) for r, s in knowledge_sections(run_dir, "imitation").items()}
+
+
+def recognition_lines(entries: list[dict]) -> tuple[str, list[str]]:
+    """What `swarm imitation` says of one observer's log: (how many recognitions, a line per
+    recognition: the watched robot, the time span, how many traces, how many were imported and
+    the timeline, "?" where no skill explained the step)."""
+    lines = []
+    for e in entries:
+        seen = ", ".join(f"{a:.1f}-{b:.1f} {lab or '?'}" for a, b, lab in e["timeline"])
+        lines.append(f"  {e['demonstrator']} {e['t_start']:.1f}-{e['t_end']:.1f} s, "
+                     f"{len(e['traces'])} traces, {e['imported']} imported: {seen}")
+    return f"{len(entries)} recognitions", lines
+
+
+def last_recognitions(found: dict[str, list[dict]], demonstrator: str | None = None
+                      ) -> tuple[str | None, dict[str, dict]]:
+    """(the watched robot, observer id -> the last entry of its log about it) for `plot`; the
+    watched robot is `demonstrator` or else the one of the newest recognition (None if no log
+    holds any). Observers that never recognised it are left out."""
+    newest = max((e for es in found.values() for e in es), key=lambda e: e["t_end"], default=None)
+    who = demonstrator or (newest["demonstrator"] if newest else None)
+    last = {rid: [e for e in es if e["demonstrator"] == who] for rid, es in found.items()}
+    return who, {rid: es[-1] for rid, es in last.items() if es}
 
 
 def plot(path: Path, entries: dict[str, dict], title: str) -> Path:

@@ -8,7 +8,15 @@ import pytest
 
 from swarm.affordance.table import AFFORDANCES, AffordanceTable
 from swarm.errors import SwarmError
-from swarm.experiment.affordances import TAB_9_6, aggregate, compare, report, thesis_components
+from swarm.experiment.affordances import (
+    TAB_9_6,
+    aggregate,
+    compare,
+    describe,
+    report,
+    table_lines,
+    thesis_components,
+)
 
 
 def _table(big: int = 12) -> AffordanceTable:
@@ -54,6 +62,31 @@ def test_a_robot_sharing_no_object_has_no_distance():
     _, d = compare(t, "me", (0.5,))
     assert d["stranger"]["objects"] == (0, 0)
     assert d["stranger"]["d_an"][0.5] != d["stranger"]["d_an"][0.5]  # nan
+
+
+def test_the_lines_of_a_table_give_its_robots_their_networks_and_the_distances():
+    t = _table()
+    t.record("unlike", 0, "liftable", None)
+    head, lines, dist = table_lines(t, "me", (0.1, 0.5))
+    assert head == "robots in its table: like, me, unlike"
+    assert lines[:3] == ["  like: 20 objects explored, 20 in the table, 0 tests unknown",
+                         "  me: 8 objects explored, 8 in the table, 0 tests unknown",
+                         "  unlike: 8 objects explored, 8 in the table, 1 tests unknown"]
+    nets, expected = compare(t, "me", (0.1, 0.5))
+    assert dist == expected
+    at = lines.index("  network of me:")
+    assert lines[at + 1:at + 5] == [f"    {line}" for line in describe(nets["me"])]
+    assert lines[-2:] == [
+        "  D(me, like) on 8 / 8 objects (shared): D_struct 0, D_param 0.000; eta 0.1: 0.000  "
+        "eta 0.5: 0.000",
+        "  D(me, unlike) on 8 / 8 objects (shared): D_struct 0, D_param 0.800; eta 0.1: 0.720  "
+        "eta 0.5: 0.400"]
+    assert "objects (own)" in table_lines(t, "me", (0.5,), objects="own")[1][-1]
+
+
+def test_a_table_without_rows_of_its_owner_has_no_networks_nor_distances():
+    head, lines, dist = table_lines(_table(), "stranger")
+    assert head == "robots in its table: like, me, unlike" and len(lines) == 3 and dist is None
 
 
 def test_tab_9_6_implies_its_components():
