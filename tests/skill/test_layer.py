@@ -155,6 +155,17 @@ def test_a_step_longer_than_the_tick_holds_the_command_and_learns_once_per_step(
     assert all(k % 3 == 0 for k in changed)
 
 
+def statuses(config: SkillConfig, action, extremes, start, percepts) -> list[str]:
+    """The status of `action` started at `start` (exploitation, the given extremes) at each of
+    `percepts`, one second in."""
+    layer = SkillLayer(config)
+    layer.extremes = extremes
+    layer.actions = [action]
+    layer.exploit()
+    layer.start(0, start, 0.0)
+    return [layer._running.status(p, 1.0, 30.0) for p in percepts]
+
+
 def test_success_each_keeps_one_features_tolerance_from_being_spent_on_another():
     """Eq. 6.5's W <= C_s (`success = "sum"`) lets the approach succeed with the angle at 0 and the
     distance short by the angle's tolerance; `success = "each"` asks every error to be in its share."""
@@ -170,14 +181,9 @@ def test_success_each_keeps_one_features_tolerance_from_being_spent_on_another()
     start = {("object", "angle"): 0.5, ("object", "distance"): 3.0}
     short = {("object", "angle"): 0.0, ("object", "distance"): 0.3 + t_dist + 0.1}
     there = {("object", "angle"): 0.05, ("object", "distance"): 0.3 + t_dist - 0.01}
-    outcomes = {}
-    for success in ("sum", "each"):
-        layer = SkillLayer(dataclasses.replace(CONFIG, success=success))
-        layer.extremes = extremes
-        layer.actions = [approach]
-        layer.exploit()
-        layer.start(0, start, 0.0)
-        outcomes[success] = [layer._running.status(p, 1.0, 30.0) for p in (start, short, there)]
+    outcomes = {success: statuses(dataclasses.replace(CONFIG, success=success), approach,
+                                  extremes, start, (start, short, there))
+                for success in ("sum", "each")}
     assert outcomes["sum"] == [RUNNING, SUCCESS, SUCCESS]
     assert outcomes["each"] == [RUNNING, RUNNING, SUCCESS]
 
@@ -195,13 +201,8 @@ def test_abort_start_lets_a_skill_begun_beyond_c_a_run():
     far = {("yellow", "distance"): 4.8}
     nearer = {("yellow", "distance"): 4.5}
     farther = {("yellow", "distance"): 4.8 + 0.02 * 4.6 + 0.01}
-    outcomes = {}
-    for abort in ("calibrated", "start"):
-        layer = SkillLayer(dataclasses.replace(CONFIG, abort=abort))
-        layer.extremes = extremes
-        layer.actions = [approach]
-        layer.exploit()
-        layer.start(0, far, 0.0)
-        outcomes[abort] = [layer._running.status(p, 1.0, 30.0) for p in (far, nearer, farther)]
+    outcomes = {abort: statuses(dataclasses.replace(CONFIG, abort=abort), approach, extremes,
+                                far, (far, nearer, farther))
+                for abort in ("calibrated", "start")}
     assert outcomes["calibrated"] == [FAILURE, RUNNING, FAILURE]
     assert outcomes["start"] == [RUNNING, RUNNING, FAILURE]
