@@ -288,6 +288,14 @@ def test_learning_robot_continues_from_its_checkpoint_after_sigkill(tmp_path, en
     assert proc.returncode == 0
 
 
+def ckpt_t(path: Path) -> float:
+    """The simulated time of the checkpoint at `path` (-1 while there is none; writes are atomic)."""
+    try:
+        return float(json.loads(path.read_text())["t"])
+    except (OSError, ValueError, KeyError):
+        return -1.0
+
+
 def test_a_robot_answers_what_it_has_learned_on_the_bus(tmp_path, endpoint):
     """`swarm status --knowledge r1`: the robot's queryable answers its last checkpoint (the
     bytes of knowledge/r1.json when it made it), checked as a checkpoint file is."""
@@ -300,7 +308,9 @@ def test_a_robot_answers_what_it_has_learned_on_the_bus(tmp_path, endpoint):
     try:
         ckpt = rd / "knowledge" / "r1.json"
         ckpt.parent.mkdir(parents=True, exist_ok=True)
-        wait_for_files(ckpt.parent, ckpt.exists, 120, "the first checkpoint")
+        # the first checkpoint falls at t = 0; wait for one with something learned in it
+        wait_for_files(ckpt.parent, lambda: ckpt_t(ckpt) >= 10.0, 120,
+                       "a checkpoint at t >= 10 s", proc)
         out = tmp_path / "k.json"
         r = swarm("status", "--connect", endpoint, "--knowledge", "r1", "--json", str(out))
         assert r.returncode == 0, r.stdout + r.stderr
