@@ -157,7 +157,8 @@ class Abstraction:
     def members(self, region: int) -> np.ndarray:
         """Ids of the stored observations labelled `region`, ascending."""
         used = slice(0, self._used)
-        return np.sort(self._ids[used][self._alive[used] & (self._lab[used] == region)])
+        ids = self._ids[used][self._alive[used] & (self._lab[used] == region)]
+        return ids if self._ordered else np.sort(ids)  # slots in id order need no sort
 
     def ids(self) -> np.ndarray:
         """All stored ids, ascending."""

@@ -117,7 +117,7 @@ class Experience:
 
     def _rows(self, ids: np.ndarray | int) -> np.ndarray | int:
         rows = np.asarray(ids) - self._base
-        if np.any(rows < self._lo) or np.any(rows >= self._hi):
+        if rows.size and (rows.min() < self._lo or rows.max() >= self._hi):
             raise StrategyError(f"interaction id outside [{self.first_id}, {self.next_id})")
         return rows
 

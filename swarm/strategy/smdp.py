@@ -269,9 +269,12 @@ class SmdpModel:
 
     def q_value(self, s: int, a: int, values: Mapping[int, float], default: float = 0.0) -> float:
         """Q(s, a) = R-hat(s, a) + sum_s' P(s'|s, a) gamma(s, a, s') V(s') (Eq. 5.15, 5.20)."""
-        if self.sampled:
-            return sum(st[SDR] + st[GSUM] * values.get(s2, default)
-                       for s2, st in self._out[(s, a)].items()) / self._sa[(s, a)][0]
+        if self.sampled:  # a plain loop: the hot path of sweeping, summed in the same order
+            total = 0.0
+            get = values.get
+            for s2, st in self._out[(s, a)].items():
+                total += st[SDR] + st[GSUM] * get(s2, default)
+            return total / self._sa[(s, a)][0]
         b = self.beta
         total = 0.0
         for s2, st in self._out[(s, a)].items():
@@ -289,6 +292,18 @@ class SmdpModel:
         r, rho = self.mean_reward(s, a, s2)
         g = self.gamma_hat(s, a, s2)
         return g * (r + values.get(s2, default)) + (1.0 - g) / self.beta * rho
+
+    def tried_q(self, s: int, values: Mapping[int, float], default: float,
+                n_actions: int) -> dict[int, float]:
+        """{a: Q(s, a)} of the actions tried in s below `n_actions`, ascending (`q_value` each)."""
+        return {a: self.q_value(s, a, values, default)
+                for a in sorted(self._actions.get(s, ())) if a < n_actions}
+
+    def predecessor_weights(self, s2: int) -> list[tuple[int, float]]:
+        """(s, `backup_weight(s, a, s')`) of every pair (s, a) that led to s', in ascending (s, a)."""
+        out, sa = self._out, self._sa
+        return [(s, out[key][s2][GSUM] / sa[key][0])
+                for key in sorted(self._pred.get(s2, ())) for s in (key[0],)]
 
     def backup_weight(self, s: int, a: int, s2: int) -> float:
         """P(s'|s, a) gamma(s, a, s'): how much a change of V(s') moves Q(s, a)."""

@@ -117,8 +117,7 @@ class PrioritizedSweeping:
                     self._push(s, self.bellman_error(s))
 
     def _tried(self, s: int) -> dict[int, float]:
-        return {a: self.model.q_value(s, a, self.values, self.initial_q)
-                for a in self.model.actions(s) if a < self.n_actions}
+        return self.model.tried_q(s, self.values, self.initial_q, self.n_actions)
 
     def value(self, s: int) -> float:
         """V(s), Eq. 5.15 (initial_q for a region never seen)."""
@@ -127,17 +126,23 @@ class PrioritizedSweeping:
     # -- Q and policy -------------------------------------------------------------------------
     def q_values(self, s: int) -> np.ndarray:
         """Q(s, a) for every action: the bracket of Eq. 5.15; initial_q where a was never tried."""
+        return np.array(self._q_list(s), dtype=float)
+
+    def _q_list(self, s: int) -> list[float]:
+        """`q_values` as a list (plain Python: the heuristics ask for pi(s) several times a step)."""
         acts = self.model.actions(s)
-        q = (np.array([self.untried_q(a) for a in range(self.n_actions)], dtype=float) if acts
-             else np.full(self.n_actions, self.initial_q))
+        n = self.n_actions
+        q = [self.untried_q(a) for a in range(n)] if acts else [self.initial_q] * n
         for a in acts:
-            if a < self.n_actions:
+            if a < n:
                 q[a] = self.model.q_value(s, a, self.values, self.initial_q)
         return q
 
     def greedy(self, s: int) -> int:
-        """pi(s) = argmax_a Q(s, a), Eq. 5.16 (lowest index on ties)."""
-        return int(self.greedy_set(s)[0])
+        """pi(s) = argmax_a Q(s, a), Eq. 5.16 (lowest index on ties): the first of `greedy_set`."""
+        q = self._q_list(s)
+        floor = max(q) - self.tie_tolerance
+        return next(a for a, v in enumerate(q) if v >= floor)
 
     def greedy_set(self, s: int) -> np.ndarray:
         """All actions whose Q(s, a) is within `tie_tolerance` of the maximum, ascending.
@@ -194,13 +199,20 @@ class PrioritizedSweeping:
             new = float(max([*tried.values(), *missing], default=self.initial_q))
         else:
             new = self.best_q(s)
-        delta = abs(new - self.value(s))
-        self.values[s] = new
+        values = self.values
+        delta = abs(new - values.get(s, self.initial_q))
+        values[s] = new
         self.backups += 1
-        if delta > self.tolerance:
-            for p, a in self.model.predecessors(s):
-                if p in self.values:
-                    self._push(p, self.model.backup_weight(p, a, s) * delta)
+        if delta > self.tolerance:  # `_push` inlined: the hot path of every sweep
+            tol, prio, heap = self.tolerance, self._prio, self._heap
+            for p, w in self.model.predecessor_weights(s):
+                if p in values:
+                    priority = w * delta
+                    if priority <= tol or priority <= prio.get(p, -1.0):
+                        continue
+                    prio[p] = priority
+                    self._tick += 1
+                    heapq.heappush(heap, (-priority, self._tick, p))
         return delta
 
     def sweep(self, max_backups: int) -> int:
