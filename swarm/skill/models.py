@@ -74,6 +74,7 @@ from typing import Any
 import numpy as np
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
+from sklearn import config_context
 from sklearn.linear_model import Ridge
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
@@ -181,8 +182,15 @@ class PolynomialModel:
                          ("fit", Ridge(alpha=RIDGE_ALPHA))])
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> PolynomialModel:
-        """Choose d (1, 2, ... while the validation MSE improves by min_improvement), refit on all."""
+        """Choose d (1, 2, ... while the validation MSE improves by min_improvement), refit on all.
+
+        The training data are finite (the manager drops other rows), so scikit-learn's checks of
+        the inputs and parameters are skipped: they were a third of a fit's cost."""
         X, y = np.asarray(X, dtype=float), np.asarray(y, dtype=float)
+        with config_context(assume_finite=True, skip_parameter_validation=True):
+            return self._fit(X, y)
+
+    def _fit(self, X: np.ndarray, y: np.ndarray) -> PolynomialModel:
         n, dim = X.shape
         held = np.zeros(n, dtype=bool)
         # the most recent 1/validation_every of the samples: they arrive in time order, and a
@@ -329,15 +337,19 @@ def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
         idx = np.flatnonzero(alive)
         d, j = cKDTree(Xs[idx]).query(Xs[idx], k=2)
         budget, dropped = min(excess, max(1, len(idx) // 4)), 0
-        for o in np.argsort(d[:, 1], kind="stable"):
-            a, b = idx[o], idx[j[o, 1]]
-            victim = min(a, b)
-            if not (alive[a] and alive[b]) or victim >= first_protected:
+        # the pairs in plain Python lists: this loop ran on numpy scalars at ~5 ms a call
+        order = np.argsort(d[:, 1], kind="stable")
+        first, second = idx[order].tolist(), idx[j[order, 1]].tolist()
+        live = alive.tolist()
+        for a, b in zip(first, second):
+            victim = a if a < b else b
+            if not (live[a] and live[b]) or victim >= first_protected:
                 continue
-            alive[victim] = False
+            live[victim] = False
             dropped += 1
             if dropped >= budget:
                 break
+        alive = np.array(live, dtype=bool)
         if dropped == 0:  # every close pair is protected: drop the oldest unprotected rows
             alive[idx[:excess]] = False
     return np.flatnonzero(alive)
@@ -575,30 +587,44 @@ class ModelManager:
             for f in current[o]:
                 if f not in self._models:
                     self._generate(f, tuple(current[o]), tuple(own))
+        before_of = {o: {**prev[o], **own} for o in objects}
+        shared: dict[tuple, tuple[np.ndarray, ...] | None] = {}  # models of one input set share rows
         for target, models in self._models.items():
             for m in models:
-                rows, y, before = [], [], []
-                for o in objects:
-                    p, c = {**prev[o], **own}, current[o]
-                    if target not in c or any(f not in p for f in m.inputs):
-                        continue
-                    row = [p[f] for f in m.inputs]
-                    row.extend(motor[a] for a in m.actuators)
-                    rows.append(row)
-                    y.append(c[target])
-                    before.append(p[target] if target in p else math.nan)
-                if not rows:
-                    continue
-                X, y_arr, b = np.array(rows), np.array(y), np.array(before)
-                ok = np.isfinite(X).all(axis=1) & np.isfinite(y_arr) & np.isfinite(b)
-                if ok.any():
-                    m.experience(X[ok], y_arr[ok], b[ok], refit=False)
+                key = (target, m.inputs, m.actuators)
+                if key not in shared:
+                    shared[key] = self._rows(target, m, objects, before_of, current, motor)
+                if shared[key] is not None:
+                    m.experience(*shared[key], refit=False)
         # at most max_refits fits per call, so one control tick never pays for many: models never
         # fitted first (they cannot predict yet), then the ones with the most new samples
         due = [m for ms in self._models.values() for m in ms if m.due]
         due.sort(key=lambda m: (m.fitted, -m.pending))
         for m in due[:self.params.max_refits]:
             m.fit()
+
+    @staticmethod
+    def _rows(target: str, m: PredictionModel, objects: Sequence[str],
+              before_of: Mapping[str, Mapping[str, float]],
+              current: Mapping[str, Mapping[str, float]],
+              motor: np.ndarray) -> tuple[np.ndarray, ...] | None:
+        """(X, next target values, current target values) of the finite experiences of m's
+        input set, one row per object; None if there is none."""
+        rows, y, before = [], [], []
+        for o in objects:
+            p, c = before_of[o], current[o]
+            if target not in c or any(f not in p for f in m.inputs):
+                continue
+            row = [p[f] for f in m.inputs]
+            row.extend(motor[a] for a in m.actuators)
+            rows.append(row)
+            y.append(c[target])
+            before.append(p[target] if target in p else math.nan)
+        if not rows:
+            return None
+        X, y_arr, b = np.array(rows), np.array(y), np.array(before)
+        ok = np.isfinite(X).all(axis=1) & np.isfinite(y_arr) & np.isfinite(b)
+        return (X[ok], y_arr[ok], b[ok]) if ok.any() else None
 
     def best(self, target: str) -> PredictionModel | None:
         """m_best of Eq. 6.11: the fitted model of `target` with the highest score (first on ties)."""
