@@ -207,7 +207,8 @@ class PolynomialModel:
             # one basis of degree `top`; degree d uses its columns of total degree <= d
             scale = MinMaxScaler((-1.0, 1.0)).fit(X[train])
             basis = PolynomialFeatures(top, include_bias=False).fit(scale.transform(X[train]))
-            f_train, f_val = (basis.transform(scale.transform(X[part])) for part in (train, val))
+            features = basis.transform(scale.transform(X))  # row by row: one call for both parts
+            f_train, f_val = features[train], features[val]
             order = basis.powers_.sum(axis=1)
             exact = 1e-12 * max(float(np.var(y)), 1e-300)  # MSE at rounding level: nothing to gain
             for d in range(1, top + 1):
