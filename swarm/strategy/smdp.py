@@ -272,8 +272,8 @@ class SmdpModel:
         if self.sampled:  # a plain loop: the hot path of sweeping, summed in the same order
             total = 0.0
             get = values.get
-            for s2, st in self._out[(s, a)].items():
-                total += st[SDR] + st[GSUM] * get(s2, default)
+            for s2, (_, g, _, _, _, dr) in self._out[(s, a)].items():  # [N, GSUM, .., SDR]
+                total += dr + g * get(s2, default)
             return total / self._sa[(s, a)][0]
         b = self.beta
         total = 0.0
