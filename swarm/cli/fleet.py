@@ -53,6 +53,9 @@ def up(
         help="fleet: a router, a world process and one process per robot; inproc: the same "
              "lockstep run in this process (same seed, same events and knowledge), no bus.")]
     = "fleet",
+    spawn_robots: Annotated[bool, typer.Option(
+        help="Start each robot as a new interpreter instead of forking it from a process that "
+             "has imported the scientific stack once (slower start-up, the same run).")] = False,
 ) -> None:
     """Start the embedded router, the world and one process per robot, and supervise them
     (or, with --engine inproc, run the same lockstep run in one process)."""
@@ -127,7 +130,8 @@ def up(
                         format="%(asctime)s supervisor %(name)s %(levelname)s %(message)s")
     console = Console(soft_wrap=True)
     sup = Supervisor(sc, rd, seed=seed_v, sim_seconds=sim_seconds, wall_seconds=wall_seconds,
-                     listen=listen, episodes=episodes, secure=secure, until_explored=until_explored)
+                     listen=listen, episodes=episodes, secure=secure, until_explored=until_explored,
+                     spawn_robots=spawn_robots)
     if quiet or not console.is_terminal:
         code = sup.run()
     else:

@@ -18,6 +18,10 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from swarm.fleet.zygote import Forked, Zygote
 
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMEXPR_NUM_THREADS": "1", "PYTHONUNBUFFERED": "1"}
@@ -46,7 +50,7 @@ class Child:
     name: str
     argv: list[str]
     log_path: Path
-    proc: subprocess.Popen | None = None
+    proc: subprocess.Popen | Forked | None = None
     restarts: int = 0
     started: float = 0.0
     exit_codes: list[int] = field(default_factory=list)
@@ -54,10 +58,18 @@ class Child:
     """SIGTERM was sent to its current process (by `terminate` or `stop`): it is meant to end."""
     env: dict[str, str] = field(default_factory=lambda: dict(THREAD_ENV))
     """What it has in its environment besides the supervisor's (and `PARENT_ENV`)."""
+    zygote: Zygote | None = None
+    """The fork server that starts it (swarm/fleet/zygote.py), if any; else it is spawned."""
 
     def start(self) -> None:
         env = {**os.environ, **self.env, PARENT_ENV: str(os.getpid())}
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        if self.zygote is not None and self.zygote.usable(self.argv):
+            self.proc = self.zygote.fork(self.argv, env, self.log_path)
+            if self.proc is not None:
+                self.started = time.monotonic()
+                self.terminated = False
+                return
         with open(self.log_path, "ab") as out:
             self.proc = subprocess.Popen(
                 self.argv, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,

@@ -40,7 +40,7 @@ from swarm.errors import BusError, ConfigError
 from swarm.fleet.plan import FleetPlan, plan_fleet
 from swarm.fleet.recorder import Recorder
 from swarm.fleet.restart import RESTART, RestartPolicy, exit_status, wall_limit_reached, world_code_fails_run
-from swarm.fleet.spawn import Child
+from swarm.fleet.spawn import THREAD_ENV, Child
 from swarm.fleet.summary import build_summary
 from swarm.protocol import RobotStatus, Truth, WorldEvent
 
@@ -176,8 +176,13 @@ class Supervisor:
     def __init__(self, scenario: Scenario, run_dir: Path, *, seed: int,
                  sim_seconds: float | None = None, wall_seconds: float | None = None,
                  listen: str | None = None, on_update=None, episodes: int | None = None,
-                 secure: bool = False, until_explored: bool = False):
+                 secure: bool = False, until_explored: bool = False,
+                 spawn_robots: bool = False):
         self.sc = scenario
+        self.spawn_robots = spawn_robots
+        """Spawn every robot (`python -m swarm robot ...`) instead of forking them from a fork
+        server that has imported the scientific stack once (swarm/fleet/zygote.py)."""
+        self.zygote = None
         self.secure = secure or scenario.bus.security.enabled
         if self.secure and scenario.bus.zenoh_config:
             raise ConfigError("bus.security: secure mode writes its own zenoh configs; drop bus.zenoh_config")
@@ -284,6 +289,22 @@ class Supervisor:
         # The router first: if it cannot open (port in use), nothing of a run is left behind
         # and the same --run-dir can be used again.
         check_listen_free(self.listen)
+        self._start_zygote()
+        try:
+            return self._run()
+        finally:
+            if self.zygote is not None:
+                self.zygote.close()
+
+    def _start_zygote(self) -> None:
+        """The fork server for the robots (it imports while the router and world start)."""
+        from swarm.fleet.zygote import Zygote, become_subreaper
+
+        if self.spawn_robots or not self.sc.robot_ids or not become_subreaper():
+            return
+        self.zygote = Zygote(self.recorder.paths.log("zygote"), THREAD_ENV)
+
+    def _run(self) -> int:
         creds = (write_credentials(self.run_dir, self.sc.bus.fleet, list(self.sc.robot_ids), self.tls)
                  if self.secure else None)
         router = self._start_router(creds)
@@ -292,6 +313,8 @@ class Supervisor:
         self._subscribe(node)
         world = self.plan.world.child()
         robots = {r: p.child() for r, p in self.plan.robots.items()}
+        for c in robots.values():
+            c.zygote = self.zygote
         children = [router, world, *robots.values()]
         signalled: int | None = None
         restore = _signals_raise_interrupt()
