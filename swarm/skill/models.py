@@ -72,11 +72,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import linalg
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 from sklearn import config_context
 from sklearn.linear_model import Ridge
-from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
 
 from swarm.errors import SwarmError
@@ -159,6 +159,29 @@ def wrap(a: np.ndarray | float) -> np.ndarray:
     return np.where(r == -math.pi, math.pi, r)
 
 
+def ridge(X: np.ndarray, y: np.ndarray, alpha: float = RIDGE_ALPHA) -> tuple[np.ndarray, float]:
+    """(coef, intercept) of `Ridge(alpha).fit(X, y)` for dense X with more rows than columns,
+    computed as scikit-learn does it (centre X and y, solve (X'X + alpha I) w = X'y by
+    Cholesky, intercept = mean y - mean X . w), bit for bit (checked against it in
+    tests/skill/test_models.py), without its input validation (1.7 ms against 0.3 ms a fit of
+    800 x 35). Other shapes, and a system Cholesky cannot solve, go to scikit-learn itself."""
+    n, p = X.shape
+    if n > p:
+        x_mean, y_mean = np.average(X, axis=0), np.average(y, axis=0)
+        xc = X - x_mean
+        a = xc.T @ xc
+        a.flat[::p + 1] += alpha
+        try:
+            coef = linalg.solve(a, xc.T @ (y - y_mean)[:, None], assume_a="pos",
+                                overwrite_a=True).T.ravel()
+            return coef, float(y_mean - x_mean @ coef)
+        except linalg.LinAlgError:
+            pass
+    with config_context(assume_finite=True, skip_parameter_validation=True):
+        fit = Ridge(alpha=alpha).fit(X, y)
+    return fit.coef_, float(fit.intercept_)
+
+
 class PolynomialModel:
     """Polynomial of Eq. 7.7 in total-degree form, degree by early stopping on a held-out part."""
 
@@ -173,13 +196,7 @@ class PolynomialModel:
         """Chosen degree d of Eq. 7.7, None before `fit`."""
         self.validation_mse: dict[int, float] = {}
         """Validation MSE of every degree tried in the last `fit`."""
-        self._pipe: Pipeline | None = None
-
-    @staticmethod
-    def _pipeline(degree: int) -> Pipeline:
-        return Pipeline([("scale", MinMaxScaler((-1.0, 1.0))),
-                         ("poly", PolynomialFeatures(degree, include_bias=False)),
-                         ("fit", Ridge(alpha=RIDGE_ALPHA))])
+        self._fitted = False
 
     def fit(self, X: np.ndarray, y: np.ndarray) -> PolynomialModel:
         """Choose d (1, 2, ... while the validation MSE improves by min_improvement), refit on all.
@@ -215,8 +232,8 @@ class PolynomialModel:
                 if best_mse <= exact:
                     break
                 cols = order <= d
-                fit = Ridge(alpha=RIDGE_ALPHA).fit(f_train[:, cols], y[train])
-                mse = float(np.mean((fit.predict(f_val[:, cols]) - y[val]) ** 2))
+                coef, intercept = ridge(f_train[:, cols], y[train])
+                mse = float(np.mean((f_val[:, cols] @ coef + intercept - y[val]) ** 2))
                 self.validation_mse[d] = mse
                 if mse < best_mse * (1.0 - self.min_improvement):
                     best, best_mse, misses = d, mse, 0
@@ -225,18 +242,22 @@ class PolynomialModel:
                     if misses >= self.patience:
                         break
         self.degree = best
-        self._pipe = self._pipeline(best).fit(X, y)
+        # the pipeline's steps, fitted on all samples (Pipeline.fit does the same)
+        scale = MinMaxScaler((-1.0, 1.0)).fit(X)
+        z = scale.transform(X)
+        poly = PolynomialFeatures(best, include_bias=False).fit(z)
+        coef, intercept = ridge(poly.transform(z), y)
         # prediction in plain numpy from the fitted parts: sklearn's input validation costs
         # ~0.4 ms a call, and the model manager predicts one row per model on every tick
-        scale, poly, ridge = (self._pipe.named_steps[k] for k in ("scale", "poly", "fit"))
         self._affine = (scale.scale_, scale.min_)
         self._powers = poly.powers_.astype(np.intp)
-        self._coef, self._intercept = ridge.coef_, float(ridge.intercept_)
+        self._coef, self._intercept = coef, float(intercept)
+        self._fitted = True
         return self
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """m^poly(x) for each row of X, shape (k,)."""
-        if self._pipe is None:
+        if not self._fitted:
             raise ModelError("PolynomialModel.predict before fit")
         z = np.asarray(X, dtype=float) * self._affine[0] + self._affine[1]
         # z_i^0 .. z_i^d by repeated products, then one gather per input dimension

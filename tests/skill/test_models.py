@@ -377,3 +377,25 @@ def test_the_rbf_takes_over_a_sharp_nonlinearity_as_data_grow():
                 ticks += 1
                 rbf_best += manager.best("x").kind == "rbf"
         assert rbf_best >= 0.9 * ticks, (seed, rbf_best / ticks)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_ridge_fit_is_scikit_learns_bit_for_bit(seed):
+    """`ridge` replaces Ridge(alpha=RIDGE_ALPHA).fit in the polynomial fit: the same coefficients
+    and intercept to the last bit, for tall bases (the fit's own) and wide ones (sklearn's path)."""
+    from sklearn.linear_model import Ridge
+
+    from swarm.skill.models import RIDGE_ALPHA, ridge
+
+    rng = np.random.default_rng(seed)
+    for n, p in ((800, 35), (40, 3), (200, 66), (12, 30), (5, 5)):
+        X = rng.normal(size=(n, p)) * rng.uniform(0.1, 3.0, p) + rng.normal(size=p)
+        y = rng.normal(size=n) * 3.0 + 1.0
+        coef, intercept = ridge(X, y)
+        ref = Ridge(alpha=RIDGE_ALPHA).fit(X, y)
+        assert np.array_equal(coef, ref.coef_) and intercept == float(ref.intercept_), (n, p)
+    # a singular basis (two equal columns, no penalty): scikit-learn's fallback decides
+    X = rng.normal(size=(50, 3))
+    X = np.column_stack([X, X[:, 0]])
+    coef, _ = ridge(X, X[:, 1], alpha=0.0)
+    assert np.allclose(coef, Ridge(alpha=0.0).fit(X, X[:, 1]).coef_)
