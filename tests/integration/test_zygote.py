@@ -15,6 +15,8 @@ from swarm.fleet.spawn import PARENT_ENV, THREAD_ENV
 from swarm.fleet.zygote import Forked, Zygote, become_subreaper
 from tests.integration.conftest import CONFIGS, swarm
 
+pytestmark = pytest.mark.integration
+
 
 @pytest.fixture
 def zygote(tmp_path):
