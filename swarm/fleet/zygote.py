@@ -40,6 +40,8 @@ import sys
 import time
 from pathlib import Path
 
+from swarm.fleet.spawn import PARENT_ENV
+
 log = logging.getLogger(__name__)
 
 PRELOAD = ("swarm.cli", "swarm.cli.process", "swarm.bus.node", "swarm.robot.process",
@@ -131,7 +133,8 @@ class Zygote:
             self.proc = subprocess.Popen(
                 [sys.executable, "-m", "swarm.fleet.zygote", "--fd", str(theirs.fileno())],
                 stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                env={**os.environ, **env}, pass_fds=(theirs.fileno(),), start_new_session=True)
+                env={**os.environ, **env, PARENT_ENV: str(os.getpid())},  # dies with us
+                pass_fds=(theirs.fileno(),), start_new_session=True)
         theirs.close()
         self._reader = self._sock.makefile("r", encoding="utf-8")
 
@@ -241,7 +244,7 @@ def serve(fd: int, preload: tuple[str, ...] = PRELOAD) -> None:
     """Import `preload`, then fork a robot for each request on socket `fd` until it closes."""
     from swarm.fleet.spawn import die_with_parent
 
-    die_with_parent()
+    die_with_parent()  # and it exits when the supervisor's end of the socket closes
     t0 = time.monotonic()
     for name in preload:
         importlib.import_module(name)
