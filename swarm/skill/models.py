@@ -242,7 +242,7 @@ class PolynomialModel:
                     if misses >= self.patience:
                         break
         self.degree = best
-        # the pipeline's steps, fitted on all samples (Pipeline.fit does the same)
+        # scale, basis and Ridge of degree `best`, fitted on all samples
         scale = MinMaxScaler((-1.0, 1.0)).fit(X)
         z = scale.transform(X)
         poly = PolynomialFeatures(best, include_bias=False).fit(z)

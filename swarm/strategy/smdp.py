@@ -302,8 +302,7 @@ class SmdpModel:
     def predecessor_weights(self, s2: int) -> list[tuple[int, float]]:
         """(s, `backup_weight(s, a, s')`) of every pair (s, a) that led to s', in ascending (s, a)."""
         out, sa = self._out, self._sa
-        return [(s, out[key][s2][GSUM] / sa[key][0])
-                for key in sorted(self._pred.get(s2, ())) for s in (key[0],)]
+        return [(key[0], out[key][s2][GSUM] / sa[key][0]) for key in sorted(self._pred.get(s2, ()))]
 
     def backup_weight(self, s: int, a: int, s2: int) -> float:
         """P(s'|s, a) gamma(s, a, s'): how much a change of V(s') moves Q(s, a)."""
