@@ -13,7 +13,9 @@ Regressors, with scikit-learn and scipy doing the fitting:
   (C(n+d, d) instead of (d+1)^n), so higher degrees become affordable at all. Inputs are scaled
   to [-1, 1] (MinMaxScaler) so high powers stay well conditioned; Ridge with a tiny penalty
   (1e-8) solves the least-squares problem, copes with rank deficiency (a constant motor
-  component) and, by Cholesky, is ~4x faster than LinearRegression's SVD at degree 7.
+  component) and, by Cholesky, is ~4x faster than LinearRegression's SVD at degree 7. The
+  scaling, the basis and the Ridge are computed as scikit-learn computes them, bit for bit, in
+  plain numpy (`min_max`, `poly_features`, `ridge`): its input validation was over half a fit.
 - `RBFModel`, Eq. 7.8, `scipy.interpolate.RBFInterpolator` with the multiquadric kernel and
   smoothing rho = 0.001 (§7.3). RBFInterpolator's kernel is -sqrt(1 + (eps r)^2) with smoothing
   added to the diagonal, which is exactly the old `scipy.interpolate.Rbf` system (phi(r) =
@@ -64,11 +66,13 @@ Choices where the thesis is open:
 
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 from collections import deque
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -77,7 +81,6 @@ from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 from sklearn import config_context
 from sklearn.linear_model import Ridge
-from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
 
 from swarm.errors import SwarmError
 from swarm.params import Params, derive, inherit, param
@@ -182,6 +185,57 @@ def ridge(X: np.ndarray, y: np.ndarray, alpha: float = RIDGE_ALPHA) -> tuple[np.
     return fit.coef_, float(fit.intercept_)
 
 
+def min_max(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(scale, offset) of `MinMaxScaler((-1, 1)).fit(X)` (its `scale_`, `min_`), computed as
+    scikit-learn computes them; z = X * scale + offset is its `transform`, bit for bit (checked
+    in tests/skill/test_models.py). A constant column gets scale 2, as there."""
+    lo, hi = np.nanmin(X, axis=0), np.nanmax(X, axis=0)
+    span = hi - lo
+    span[span < 10 * np.finfo(span.dtype).eps] = 1.0
+    scale = 2.0 / span
+    return scale, -1.0 - lo * scale
+
+
+@lru_cache(maxsize=256)
+def monomials(dim: int, degree: int) -> tuple[np.ndarray, tuple[tuple[int, int, int, int], ...]]:
+    """The total-degree basis of `PolynomialFeatures(degree, include_bias=False)` on `dim`
+    inputs: its `powers_` (terms x dim, in its column order) and the column products that build
+    it, (start, end, feature, out): columns [start, end) times input `feature` go to the
+    columns from `out` on, as its dense `transform` builds them."""
+    powers = [np.bincount(c, minlength=dim) for d in range(1, degree + 1)
+              for c in itertools.combinations_with_replacement(range(dim), d)]
+    steps = []
+    index = list(range(dim + 1))
+    current = dim
+    for _ in range(2, degree + 1):
+        new_index, end = [], index[-1]
+        for f in range(dim):
+            start = index[f]
+            new_index.append(current)
+            nxt = current + end - start
+            if nxt <= current:
+                break
+            steps.append((start, end, f, current))
+            current = nxt
+        new_index.append(current)
+        index = new_index
+    out = np.array(powers, dtype=np.intp).reshape(-1, dim)
+    out.flags.writeable = False
+    return out, tuple(steps)
+
+
+def poly_features(z: np.ndarray, degree: int) -> np.ndarray:
+    """`PolynomialFeatures(degree, include_bias=False).fit_transform(z)` for dense z, bit for bit
+    (the same products in the same order), without scikit-learn's validation."""
+    n, dim = z.shape
+    powers, steps = monomials(dim, degree)
+    out = np.empty((n, len(powers)))  # C order, as scikit-learn's (the Ridge's products see it)
+    out[:, :dim] = z
+    for start, end, f, col in steps:
+        np.multiply(out[:, start:end], z[:, f:f + 1], out=out[:, col:col + end - start], casting="no")
+    return out
+
+
 class PolynomialModel:
     """Polynomial of Eq. 7.7 in total-degree form, degree by early stopping on a held-out part."""
 
@@ -222,11 +276,10 @@ class PolynomialModel:
             top = max(d for d in range(1, self.max_degree + 1)
                       if d == 1 or math.comb(dim + d, d) <= self.max_terms_fraction * train.sum())
             # one basis of degree `top`; degree d uses its columns of total degree <= d
-            scale = MinMaxScaler((-1.0, 1.0)).fit(X[train])
-            basis = PolynomialFeatures(top, include_bias=False).fit(scale.transform(X[train]))
-            features = basis.transform(scale.transform(X))  # row by row: one call for both parts
+            scale, offset = min_max(X[train])
+            features = poly_features(X * scale + offset, top)  # row by row: one call for both parts
             f_train, f_val = features[train], features[val]
-            order = basis.powers_.sum(axis=1)
+            order = monomials(dim, top)[0].sum(axis=1)
             exact = 1e-12 * max(float(np.var(y)), 1e-300)  # MSE at rounding level: nothing to gain
             for d in range(1, top + 1):
                 if best_mse <= exact:
@@ -243,14 +296,12 @@ class PolynomialModel:
                         break
         self.degree = best
         # scale, basis and Ridge of degree `best`, fitted on all samples
-        scale = MinMaxScaler((-1.0, 1.0)).fit(X)
-        z = scale.transform(X)
-        poly = PolynomialFeatures(best, include_bias=False).fit(z)
-        coef, intercept = ridge(poly.transform(z), y)
+        scale, offset = min_max(X)
+        coef, intercept = ridge(poly_features(X * scale + offset, best), y)
         # prediction in plain numpy from the fitted parts: sklearn's input validation costs
         # ~0.4 ms a call, and the model manager predicts one row per model on every tick
-        self._affine = (scale.scale_, scale.min_)
-        self._powers = poly.powers_.astype(np.intp)
+        self._affine = (scale, offset)
+        self._powers = monomials(dim, best)[0]
         self._coef, self._intercept = coef, float(intercept)
         self._fitted = True
         return self
@@ -347,7 +398,14 @@ def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
     rounds, the closest pairs of rows (nearest neighbours by scipy's cKDTree) lose their older
     member, until `keep` remain. A regime that floods the stream with similar samples (a robot
     pressing against an object produces hundreds of surprising, near-identical ones) then keeps
-    its share of the input space, not of the time, and the models still know the rest."""
+    its share of the input space, not of the time, and the models still know the rest.
+
+    A round asks the tree of the rows still alive only for the rows whose nearest neighbour is
+    not known: a row's nearest neighbour stays its nearest, at the same distance, while it is
+    alive, if it was the only one at that distance (a k = 3 query showed it strictly nearer than
+    the next). Ties and duplicates are asked again every round, as k = 2 queries of that round's
+    tree, so the result is the one of a full k = 2 query in every round, bit for bit (a test
+    keeps the two equal); the queries, 70 % of the cost, drop to about half."""
     n = len(X)
     if n <= keep:
         return np.arange(n)
@@ -355,13 +413,26 @@ def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
     Xs = (X - lo) / np.where(span > 0, span, 1.0)
     alive = np.ones(n, dtype=bool)
     first_protected = n - min(protect, keep)
+    nn_d = np.zeros(n)  # each row's nearest other row, its distance, and whether that lasts
+    nn = np.zeros(n, dtype=np.intp)
+    lasting = np.zeros(n, dtype=bool)
     while (excess := int(alive.sum()) - keep) > 0:
         idx = np.flatnonzero(alive)
-        d, j = cKDTree(Xs[idx]).query(Xs[idx], k=2)
+        tree = cKDTree(Xs[idx])
         budget, dropped = min(excess, max(1, len(idx) // 4)), 0
+        ask = np.flatnonzero(~(lasting[idx] & alive[nn[idx]]))  # positions in idx
+        if len(ask) and excess > budget and len(idx) >= 3:  # more rounds to come: learn what lasts
+            d, j = tree.query(Xs[idx[ask]], k=3)
+            last = (j[:, 0] == ask) & (d[:, 1] > 0.0) & (d[:, 1] < d[:, 2])
+            got = ask[last]
+            nn_d[idx[got]], nn[idx[got]], lasting[idx[got]] = d[last, 1], idx[j[last, 1]], True
+            ask = ask[~last]
+        if len(ask):
+            d, j = tree.query(Xs[idx[ask]], k=2)
+            nn_d[idx[ask]], nn[idx[ask]], lasting[idx[ask]] = d[:, 1], idx[j[:, 1]], False
         # the pairs in plain Python lists: this loop ran on numpy scalars at ~5 ms a call
-        order = np.argsort(d[:, 1], kind="stable")
-        first, second = idx[order].tolist(), idx[j[order, 1]].tolist()
+        order = np.argsort(nn_d[idx], kind="stable")
+        first, second = idx[order].tolist(), nn[idx[order]].tolist()
         live = alive.tolist()
         for a, b in zip(first, second):
             victim = a if a < b else b
@@ -493,7 +564,9 @@ class PredictionModel:
         else:
             raw = self._raw(X)
             err = np.abs(wrap(raw - y) if self.angular else raw - y)
-            mean = float(np.mean(self.errors)) if self.errors else math.inf
+            # np.mean of the deque, bit for bit (the same pairwise sum, one division), 5x faster
+            n_err = len(self.errors)
+            mean = float(np.add.reduce(np.fromiter(self.errors, float, n_err))) / n_err if n_err else math.inf
             surprise = err > self.params.surprise_factor * mean
             mistake = np.sign(raw - before) * np.sign(y - before) < 0
             take = surprise | mistake

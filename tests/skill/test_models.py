@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from swarm.errors import ConfigError
 from swarm.skill.models import (
@@ -399,3 +400,72 @@ def test_the_ridge_fit_is_scikit_learns_bit_for_bit(seed):
     X = np.column_stack([X, X[:, 0]])
     coef, _ = ridge(X, X[:, 1], alpha=0.0)
     assert np.allclose(coef, Ridge(alpha=0.0).fit(X, X[:, 1]).coef_)
+
+
+@pytest.mark.parametrize("dim", [1, 2, 4, 7])
+@pytest.mark.parametrize("degree", [1, 2, 3, 6, 10])
+def test_poly_features_and_min_max_are_scikit_learns_bit_for_bit(dim, degree):
+    from sklearn.preprocessing import MinMaxScaler, PolynomialFeatures
+
+    from swarm.skill.models import min_max, monomials, poly_features
+
+    rng = np.random.default_rng(dim * 100 + degree)
+    X = rng.normal(size=(60, dim)) * rng.uniform(0.1, 10, dim)
+    X[:, 0] = 3.0  # a constant column: scale 2 as in scikit-learn
+    scaler = MinMaxScaler((-1.0, 1.0)).fit(X)
+    scale, offset = min_max(X)
+    assert np.array_equal(scale, scaler.scale_) and np.array_equal(offset, scaler.min_)
+    z = X * scale + offset
+    assert np.array_equal(z, scaler.transform(X))
+    basis = PolynomialFeatures(degree, include_bias=False).fit(z)
+    assert np.array_equal(monomials(dim, degree)[0], basis.powers_)
+    ours, theirs = poly_features(z, degree), basis.transform(z)
+    assert ours.flags.c_contiguous == theirs.flags.c_contiguous
+    assert np.array_equal(ours, theirs)
+
+
+def _thin_full(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
+    """`thin` as it was defined, a full k = 2 query of every round's tree."""
+    n = len(X)
+    if n <= keep:
+        return np.arange(n)
+    lo, span = X.min(axis=0), np.ptp(X, axis=0)
+    Xs = (X - lo) / np.where(span > 0, span, 1.0)
+    alive = np.ones(n, dtype=bool)
+    first_protected = n - min(protect, keep)
+    while (excess := int(alive.sum()) - keep) > 0:
+        idx = np.flatnonzero(alive)
+        d, j = cKDTree(Xs[idx]).query(Xs[idx], k=2)
+        budget, dropped = min(excess, max(1, len(idx) // 4)), 0
+        # the pairs in plain Python lists: this loop ran on numpy scalars at ~5 ms a call
+        order = np.argsort(d[:, 1], kind="stable")
+        first, second = idx[order].tolist(), idx[j[order, 1]].tolist()
+        live = alive.tolist()
+        for a, b in zip(first, second):
+            victim = a if a < b else b
+            if not (live[a] and live[b]) or victim >= first_protected:
+                continue
+            live[victim] = False
+            dropped += 1
+            if dropped >= budget:
+                break
+        alive = np.array(live, dtype=bool)
+        if dropped == 0:  # every close pair is protected: drop the oldest unprotected rows
+            alive[idx[:excess]] = False
+    return np.flatnonzero(alive)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_thin_asks_fewer_queries_and_keeps_the_same_rows(seed):
+    rng = np.random.default_rng(seed)
+    n, dim = int(rng.integers(40, 1100)), int(rng.integers(1, 7))
+    X = rng.normal(size=(n, dim))
+    flood = rng.random(n) < 0.4
+    X[flood] *= 0.01  # a regime of near-identical samples
+    dup = rng.choice(n, size=n // 10)
+    X[dup] = X[rng.choice(n, size=n // 10)]  # exact duplicates: ties at distance 0
+    X[rng.random(n) < 0.1, 0] = 0.5  # ties in one column
+    X = np.round(X, int(rng.integers(1, 4)))  # coarse values: many equal distances
+    for keep, protect in ((n // 3, n // 12), (n - 25, 250), (max(2, n // 10), 0), (n - 1, n)):
+        if keep >= 1:
+            assert thin(X, keep, protect).tolist() == _thin_full(X, keep, protect).tolist()
