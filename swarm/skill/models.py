@@ -485,9 +485,8 @@ class PredictionModel:
 
     def __post_init__(self) -> None:
         p = self.params
-        self.X: list[tuple[float, ...]] = []
-        """Training inputs in time order; `fit` trims them to the max_samples most recent."""
-        self.y: list[float] = []
+        width = len(self.inputs) + len(self.actuators)
+        self._X, self._y, self._n = np.empty((0, width)), np.empty(0), 0  # grown by doubling
         self.errors: deque[float] = deque(maxlen=p.score_window)
         """|prediction error| of the last score_window scored predictions."""
         self.regressor: PolynomialModel | RBFModel | None = None
@@ -496,6 +495,27 @@ class PredictionModel:
         self.angular = self.target in p.angular
         self._target_col = self.inputs.index(self.target) if self.target in self.inputs else None
         make_regressor(self.kind, p)  # fail early on an unknown kind
+
+    @property
+    def X(self) -> np.ndarray:
+        """Training inputs in time order, one row per sample (a view); `fit` trims them to
+        max_samples."""
+        return self._X[:self._n]
+
+    @property
+    def y(self) -> np.ndarray:
+        """Training targets, one per row of `X` (a view)."""
+        return self._y[:self._n]
+
+    def _append(self, X: np.ndarray, y: np.ndarray) -> None:
+        need = self._n + len(y)
+        if need > len(self._y):
+            cap = max(need, 2 * len(self._y), 64)
+            grown_X, grown_y = np.empty((cap, self._X.shape[1])), np.empty(cap)
+            grown_X[:self._n], grown_y[:self._n] = self.X, self.y
+            self._X, self._y = grown_X, grown_y
+        self._X[self._n:need], self._y[self._n:need] = X, y
+        self._n = need
 
     @property
     def name(self) -> str:
@@ -546,7 +566,7 @@ class PredictionModel:
     def due(self) -> bool:
         """A (re)fit is due: min_samples reached before the first fit, refit_every new samples after."""
         p = self.params
-        return self.pending >= p.refit_every if self.fitted else len(self.y) >= p.min_samples
+        return self.pending >= p.refit_every if self.fitted else self._n >= p.min_samples
 
     def experience(self, X: np.ndarray, y_next: np.ndarray, before: np.ndarray,
                    refit: bool = True) -> int:
@@ -571,9 +591,7 @@ class PredictionModel:
             mistake = np.sign(raw - before) * np.sign(y - before) < 0
             take = surprise | mistake
             self.errors.extend(err.tolist())
-        for row, target in zip(X[take], y[take]):
-            self.X.append(tuple(row.tolist()))
-            self.y.append(float(target))
+        self._append(X[take], y[take])
         self.pending += int(take.sum())
         if refit and self.due:
             self.fit()
@@ -585,29 +603,29 @@ class PredictionModel:
         Trimming only here keeps the data of the current fit a prefix of X, y (all but the last
         `pending` rows), so a checkpoint can restore the very same fit.
         """
-        if not self.y:
+        if not self._n:
             raise ModelError(f"{self.name}: no training data to fit")
         p = self.params
-        if len(self.y) > p.max_samples:
+        if self._n > p.max_samples:
             if p.trim == "recent":
-                keep = np.arange(len(self.y) - p.max_samples, len(self.y))
+                keep = np.arange(self._n - p.max_samples, self._n)
             else:
-                keep = thin(np.array(self.X), p.max_samples, int(p.keep_recent * p.max_samples))
-            self.X = [self.X[i] for i in keep]
-            self.y = [self.y[i] for i in keep]
-        self._fit_prefix(len(self.y))
+                keep = thin(self.X, p.max_samples, int(p.keep_recent * p.max_samples))
+            self._X[:len(keep)], self._y[:len(keep)] = self.X[keep], self.y[keep]
+            self._n = len(keep)
+        self._fit_prefix(self._n)
 
     def _fit_prefix(self, n: int) -> None:
-        X, y = np.array(self.X[:n]), np.array(self.y[:n])
+        X, y = self._X[:n].copy(), self._y[:n].copy()  # the regressor may keep what it is given
         if self._target_col is not None:
             y = y - X[:, self._target_col]
         self.regressor = make_regressor(self.kind, self.params).fit(X, y)
-        self.pending = len(self.y) - n
+        self.pending = self._n - n
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able data: identity, training set, error history, fit state."""
         return {"target": self.target, "inputs": list(self.inputs), "actuators": list(self.actuators),
-                "kind": self.kind, "X": [list(r) for r in self.X], "y": list(self.y),
+                "kind": self.kind, "X": self.X.tolist(), "y": self.y.tolist(),
                 "errors": list(self.errors), "pending": self.pending, "fitted": self.fitted}
 
     @classmethod
@@ -616,8 +634,13 @@ class PredictionModel:
         try:
             m = cls(data["target"], tuple(data["inputs"]), tuple(int(a) for a in data["actuators"]),
                     data["kind"], params)
-            m.X.extend(tuple(float(v) for v in r) for r in data["X"])
-            m.y.extend(float(v) for v in data["y"])
+            X = np.array([[float(v) for v in r] for r in data["X"]], dtype=float)
+            y = np.array([float(v) for v in data["y"]], dtype=float)
+            if X.size == 0:
+                X = X.reshape(0, m._X.shape[1])
+            if X.ndim != 2 or X.shape != (len(y), m._X.shape[1]):
+                raise ValueError(f"X is {X.shape} for {len(y)} targets of {m._X.shape[1]} inputs")
+            m._append(X, y)
             m.errors.extend(float(v) for v in data["errors"])
             fitted, m.pending = bool(data["fitted"]), int(data["pending"])
         except (KeyError, TypeError, ValueError) as e:
