@@ -78,6 +78,11 @@ from typing import Any
 import numpy as np
 from scipy import linalg
 from scipy.interpolate import RBFInterpolator
+
+try:  # what RBFInterpolator.__call__ computes for unchunked input, without its checks
+    from scipy.interpolate._rbfinterp_pythran import _build_evaluation_coefficients
+except ImportError:  # another scipy: the public call
+    _build_evaluation_coefficients = None
 from scipy.spatial import cKDTree
 from sklearn import config_context
 from sklearn.linear_model import Ridge
@@ -302,6 +307,7 @@ class PolynomialModel:
         # ~0.4 ms a call, and the model manager predicts one row per model on every tick
         self._affine = (scale, offset)
         self._powers = monomials(dim, best)[0]
+        self._columns = [self._powers[:, i].copy() for i in range(dim)]
         self._coef, self._intercept = coef, float(intercept)
         self._fitted = True
         return self
@@ -311,12 +317,16 @@ class PolynomialModel:
         if not self._fitted:
             raise ModelError("PolynomialModel.predict before fit")
         z = np.asarray(X, dtype=float) * self._affine[0] + self._affine[1]
-        # z_i^0 .. z_i^d by repeated products, then one gather per input dimension
-        zp = np.cumprod(np.concatenate([np.ones((*z.shape, 1)), np.repeat(z[:, :, None], self.degree, 2)],
-                                       axis=2), axis=2)
-        terms = np.ones((len(z), len(self._powers)))
-        for i in range(z.shape[1]):
-            terms *= zp[:, i, self._powers[:, i]]
+        # z_i^0 .. z_i^d by repeated products, then one gather per input dimension, multiplied
+        # in dimension order (1 * a is a, so starting from the first gather is the same product)
+        zp = np.empty((*z.shape, self.degree + 1))
+        zp[:, :, 0] = 1.0
+        zp[:, :, 1:] = z[:, :, None]
+        np.cumprod(zp, axis=2, out=zp)
+        cols = self._columns
+        terms = np.ascontiguousarray(zp[:, 0, cols[0]])  # C order, as the product below expects
+        for i in range(1, len(cols)):
+            terms *= zp[:, i, cols[i]]
         return terms @ self._coef + self._intercept
 
 
@@ -388,7 +398,14 @@ class RBFModel:
         X = np.asarray(X, dtype=float)
         if self._rbf is None:
             return np.full(len(X), self._mean)
-        return self._rbf((X[:, self._live] - self._lo) / self._span)
+        x = np.ascontiguousarray((X[:, self._live] - self._lo) / self._span)
+        r = self._rbf
+        if _build_evaluation_coefficients is None or len(x) > 1000:
+            return r(x)
+        # RBFInterpolator.__call__ without its checks and chunking (a third of a call's cost on
+        # one row): the same kernel evaluation and product, bit for bit (tests/skill/test_models.py)
+        vec = _build_evaluation_coefficients(x, r.y, r.kernel, r.epsilon, r.powers, r._shift, r._scale)
+        return (vec @ r._coeffs)[:, 0]
 
 
 def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:

@@ -469,3 +469,24 @@ def test_thin_asks_fewer_queries_and_keeps_the_same_rows(seed):
     for keep, protect in ((n // 3, n // 12), (n - 25, 250), (max(2, n // 10), 0), (n - 1, n)):
         if keep >= 1:
             assert thin(X, keep, protect).tolist() == _thin_full(X, keep, protect).tolist()
+
+
+def test_predictions_are_the_regressors_own_bit_for_bit():
+    """RBFModel.predict skips RBFInterpolator.__call__'s checks, PolynomialModel.predict builds
+    its powers in place: both give what the plain computations give, to the last bit."""
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-2, 2, (400, 4))
+    y = np.sin(X[:, 0]) * X[:, 1] + 0.1 * X[:, 2] ** 3
+    rbf = RBFModel(smoothing=1e-3, max_centers=300).fit(X, y)
+    x = rng.uniform(-2, 2, (7, 4))
+    for rows in (x[:1], x[:3], x):
+        expected = rbf._rbf((rows[:, rbf._live] - rbf._lo) / rbf._span)
+        assert np.array_equal(rbf.predict(rows), expected)
+    poly = PolynomialModel(max_degree=6).fit(X, y)
+    z = x * poly._affine[0] + poly._affine[1]
+    zp = np.cumprod(np.concatenate([np.ones((*z.shape, 1)), np.repeat(z[:, :, None], poly.degree, 2)],
+                                   axis=2), axis=2)
+    terms = np.ones((len(z), len(poly._powers)))
+    for i in range(z.shape[1]):
+        terms *= zp[:, i, poly._powers[:, i]]
+    assert np.array_equal(poly.predict(x), terms @ poly._coef + poly._intercept)
