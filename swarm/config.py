@@ -165,6 +165,9 @@ class SensorConfig(Params, key="robots.sensor"):
     """Sensor range in metres."""
     fov: float = param(360.0, lo=1.0, hi=360.0)
     """Field of view in degrees, centred on the heading (§9.7.1.1: two lasers give 360)."""
+    memory: bool = param(False)
+    """Keep the bases seen, dead-reckoned by the robot's own motion, while they are out of view
+    (ours; the thesis is silent; swarm/robot/memory.py). False: only what is in view."""
 
 
 @dataclass(frozen=True)

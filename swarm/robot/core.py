@@ -24,6 +24,7 @@ from swarm.motivation import MotivationState
 from swarm.motivation import build as build_motivation
 from swarm.protocol import Command, Perception, Recognition, RobotStatus
 from swarm.robot.controller import make_controller
+from swarm.robot.memory import BaseMemory
 from swarm.seeding import robot_rng
 
 MAX_SEGMENTS = 1000
@@ -81,6 +82,8 @@ class Robot:
         self.checkpoint_failures = 0
         """Checkpoint writes that failed (the host counts them)."""
         self._last_recognition: dict | None = None
+        self.memory = BaseMemory() if self.cfg.sensor.memory else None
+        """Where the bases it has seen are while out of view (`robots.sensor.memory`)."""
 
     def step(self, p: Perception) -> Step:
         """The command for this perception (its LED the well-being), the status if one is due,
@@ -134,6 +137,8 @@ class Robot:
 
     def command(self, p: Perception) -> Command:
         """The command for this perception (its LED the well-being); no status or checkpoint."""
+        if self.memory is not None:
+            p = self.memory.update(p)
         m = self.motivation.perceive(p, self.id)
         dt = 0.0 if self._last_t is None else p.t - self._last_t
         self._last_t = p.t
