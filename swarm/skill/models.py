@@ -422,7 +422,8 @@ def thin(X: np.ndarray, keep: int, protect: int = 0) -> np.ndarray:
     alive, if it was the only one at that distance (a k = 3 query showed it strictly nearer than
     the next). Ties and duplicates are asked again every round, as k = 2 queries of that round's
     tree, so the result is the one of a full k = 2 query in every round, bit for bit (a test
-    keeps the two equal); the queries, 70 % of the cost, drop to about half."""
+    keeps the two equal). On the training sets of a ctf3 run (400 calls) a call costs a fifth
+    less; the multi-round thinning of an RBF's centres gains most."""
     n = len(X)
     if n <= keep:
         return np.arange(n)
