@@ -140,13 +140,16 @@ def experiment_run(
 @user_errors
 def experiment_report(
     directory: Annotated[Path, typer.Argument(help="Output directory of `experiment run`.")],
+    archive: Annotated[list[Path] | None, typer.Option(
+        help="An earlier report directory of the same experiment (e.g. docs/results/NAME; "
+             "repeatable): its finished runs count for the seeds DIRECTORY has not run.")] = None,
 ) -> None:
     """(Re)build runs.csv, episodes.csv, summary.json, plots and report.md from saved runs."""
     from rich.console import Console
 
     from swarm.experiment import report
 
-    report.build(directory)
+    report.build(directory, archive or ())
     _print_report_paths(Console(soft_wrap=True), directory)
 
 

@@ -4,6 +4,9 @@ Everything is rebuilt from what the output directory holds (`experiment.json`, e
 condition's scenario and each run's `events.jsonl`, `status.jsonl`, `summary.json`), so a report
 can be made again at any time, also while an experiment is still running. Finished runs count
 in the statistics; failed runs are listed with their logs; runs not yet made are counted.
+With `archives` (earlier report directories of the same experiment, swarm/experiment/archive.py)
+their finished runs count for the (condition, seed) pairs this directory has not finished, so
+the seeds of one experiment can be made over several sessions or machines and pooled.
 """
 
 from __future__ import annotations
@@ -11,12 +14,13 @@ from __future__ import annotations
 import csv
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
 from swarm import config as cfgmod
 from swarm.errors import ConfigError
-from swarm.experiment import metrics, plots
+from swarm.experiment import archive, metrics, plots
 from swarm.experiment.runner import is_finished, run_path
 from swarm.experiment.stats import Comparison, Estimate, mean_ci, welch
 from swarm.rundir import SUMMARY, RunDir, read_jsonl
@@ -54,21 +58,35 @@ def task_start(sc: cfgmod.Scenario, robots: list[str]) -> dict[str, float]:
     return out
 
 
-def collect(out: Path) -> dict:
-    """Load every run of the experiment in `out`: episodes, totals, per-index series, failures."""
+def collect(out: Path, archives: Sequence[Path] = ()) -> dict:
+    """Load every run of the experiment in `out`: episodes, totals, per-index series, failures;
+    the pairs `out` has not finished from the first archive that has them."""
     rec_path = out / "experiment.json"
     if not rec_path.exists():
         raise ConfigError(f"{out} is not an experiment directory (no experiment.json); "
                           "run `swarm experiment run` first")
     rec = json.loads(rec_path.read_text())
+    own_code = (rec.get("code") or {}).get("commit", "unknown")[:10]
+    archived: dict[tuple[str, int], archive.ArchivedRun] = {}
+    for a in archives:
+        a_rec, a_runs = archive.load(Path(a))
+        archive.check_compatible(rec, a_rec, Path(a))
+        for key, run in a_runs.items():
+            archived.setdefault(key, run)
+    seeds = sorted(set(rec["seeds"]) | {s for (cond, s) in archived if cond in rec["conditions"]})
+    rec = {**rec, "seeds": seeds, "own_seeds": list(rec["seeds"]),
+           "archives": [str(a) for a in archives]}
     data: dict = {"record": rec, "conditions": {}}
     for cond in rec["conditions"]:
         sc = cfgmod.load(out / "scenarios" / f"{cond}.toml")
         bases = [b.id for b in sc.world.bases]
         values = {b.id: b.value for b in sc.world.bases}
         c = {"scenario": sc, "bases": bases, "runs": [], "failed": [], "missing": []}
-        for seed in rec["seeds"]:
+        for seed in seeds:
             rd = run_path(out, cond, seed)
+            if not is_finished(rd) and (cond, seed) in archived:
+                c["runs"].append(_archived_run(archived[(cond, seed)], rd, rec, bases, values))
+                continue
             files = RunDir(rd)
             if is_finished(rd):
                 summ = json.loads(files.summary.read_text())
@@ -95,13 +113,28 @@ def collect(out: Path) -> dict:
                     short = not (end.get("detail") or {}).get("explored")
                 c["runs"].append({"seed": seed, "dir": rd, "summary": summ, "episodes": eps,
                                   "totals": totals, "per_index": metrics.per_index(eps, bases),
-                                  "short": short})
+                                  "short": short, "robots": robots, "code": own_code,
+                                  "archived": False})
             elif files.failed.exists():
                 c["failed"].append({"seed": seed, **json.loads(files.failed.read_text())})
             else:
                 c["missing"].append(seed)
         data["conditions"][cond] = c
     return data
+
+
+def _archived_run(a: archive.ArchivedRun, rd: Path, rec: dict, bases: list[str],
+                  values: dict[str, float]) -> dict:
+    """A run of an archive in the shape of `collect`'s runs."""
+    totals = metrics.run_totals(a.episodes, bases, a.robots, a.summary["sim_seconds"], values)
+    totals.update({f"final_{k}": v for k, v in a.finals.items()})
+    per = a.summary["deliveries"]["per_robot"]
+    short = a.capped if a.capped is not None else (
+        rec.get("episodes") is not None and min(per.values(), default=0) < rec["episodes"])
+    return {"seed": a.seed, "dir": rd, "summary": a.summary, "episodes": a.episodes,
+            "totals": totals, "per_index": metrics.per_index(a.episodes, bases), "short": short,
+            "robots": a.robots, "code": a.code, "archived": True,
+            "approximate_finals": a.approximate_finals}
 
 
 def _max_index(data: dict) -> int:
@@ -140,9 +173,9 @@ def _sentence(name: str, a: str, b: str, c: Comparison) -> str:
             f"p = {c.p:.2g} ({verdict} at the 5 % level).")
 
 
-def build(out: Path) -> dict:
+def build(out: Path, archives: Sequence[Path] = ()) -> dict:
     """Write every output of the report into `out`; returns summary.json's content."""
-    data = collect(out)
+    data = collect(out, archives)
     rec = data["record"]
     conds = data["conditions"]
     k = _max_index(data)
@@ -168,18 +201,26 @@ def build(out: Path) -> dict:
         total_keys = ["deliveries", "reward", "reward_per_s", "late_reward_per_s",
                       "best_after_first", "best_first_ten", "mean_episode_time", "homogeneity", "drops",
                       *[f"share_{b}" for b in all_bases]]
+        # the columns after "log" let a later report count these runs (archive.py)
+        run_keys = ["engine", "code", "capped", "robots", *archive.FINAL_COLUMNS]
         w.writerow(["condition", "seed", "status", "sim_seconds", "wall_seconds", "rtf",
-                    "late_commands", "restarts", *total_keys, "log"])
+                    "late_commands", "restarts", *total_keys, "log", *run_keys])
+        blank = [""] * len(run_keys)
         for cond, c in conds.items():
             for r in c["runs"]:
                 s = r["summary"]
+                finals = ["" if r.get("approximate_finals") else r["totals"].get(x, "")
+                          for x in archive.FINAL_COLUMNS]
                 w.writerow([cond, r["seed"], "finished", s["sim_seconds"], s["wall_seconds"],
                             s["rtf"], s["late_commands"]["total"], sum(s["restarts"].values()),
-                            *[r["totals"].get(x, "") for x in total_keys], ""])
+                            *[r["totals"].get(x, "") for x in total_keys], "",
+                            s.get("engine", "fleet"), r["code"], int(bool(r["short"])),
+                            " ".join(r["robots"]), *finals])
             for fl in c["failed"]:
-                w.writerow([cond, fl["seed"], "failed", *[""] * (5 + len(total_keys)), fl["log"]])
+                w.writerow([cond, fl["seed"], "failed", *[""] * (5 + len(total_keys)), fl["log"],
+                            *blank])
             for seed in c["missing"]:
-                w.writerow([cond, seed, "not run", *[""] * (5 + len(total_keys)), ""])
+                w.writerow([cond, seed, "not run", *[""] * (5 + len(total_keys)), "", *blank])
 
     # ---- aggregation
     summary: dict = {"experiment": rec["name"], "episodes_shown": k, "conditions": {},
@@ -294,7 +335,8 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         lines += [rec["description"], ""]
     engines = sorted({r["summary"].get("engine", "fleet") for c in conds.values() for r in c["runs"]})
     how = {"inproc": "the world and every robot in one process (the fleet's events)",
-           "fleet": "every robot its own process"}
+           "fleet": "every robot its own process",
+           "archived": "archived runs whose table does not name the engine"}
     ran = "; ".join(how.get(e, e) for e in engines) or "no run finished"
     code = rec.get("code")
     code_text = (f" Code: `{code['commit'][:10]}`" + (f" with uncommitted changes `{code['changes']}`"
@@ -305,6 +347,7 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         f"Scenario `{Path(rec['scenario']).name}`, seeds {_seed_text(rec['seeds'])}, stop rule: "
         f"{stop}; lockstep, {ran}. Means over seeds with 95 % Student-t "
         f"confidence intervals in brackets; comparisons by Welch's t-test.{code_text}", "",
+        *_pooled_text(rec, conds),
         "| condition | overrides | finished | failed | not run |", "|---|---|---:|---:|---:|"]
     for cond, c in conds.items():
         ov = ", ".join(f"`{k_} = {json.dumps(v)}`" for k_, v in rec["conditions"][cond].items())
@@ -364,6 +407,26 @@ def _markdown(rec, conds, summary, sentences, made, out: Path, k: int,
         lines += [f"No plot of `{metric}`: no robot of these runs published it in its status "
                   "(the scripted controller has no experience or regions).", ""]
     return "\n".join(lines)
+
+
+def _pooled_text(rec: dict, conds: dict) -> list[str]:
+    """Which runs came from archives (earlier reports' tables), with the code of each group."""
+    if not any(r["archived"] for c in conds.values() for r in c["runs"]):
+        return []
+    groups: dict[tuple[str, str], list[int]] = {}
+    for cond, c in conds.items():
+        for r in c["runs"]:
+            where = "archived" if r["archived"] else "run here"
+            groups.setdefault((cond, f"{where}, code `{r['code']}`"), []).append(r["seed"])
+    lines = ["Pooled runs (archives: " + ", ".join(f"`{a}`" for a in rec["archives"])
+             + "; an archived run is rebuilt from its report's runs.csv and episodes.csv):", ""]
+    lines += [f"- {cond}, {how}: seeds {_seed_text(sorted(seeds))}"
+              for (cond, how), seeds in groups.items()]
+    if any(r.get("approximate_finals") for c in conds.values() for r in c["runs"]):
+        lines += ["", "The end-of-run status (experience, regions, merges, imported interactions) "
+                  "of archived runs whose table predates its columns is each robot's status at "
+                  "its last delivery."]
+    return [*lines, ""]
 
 
 def _seed_text(seeds: list[int]) -> str:

@@ -112,3 +112,78 @@ def test_an_exploration_that_hit_the_cap_is_named(tmp_path):
     assert "stop rule: every explorer has tried every object it can reach (at most 1800 s)" in md
     assert "before every explorer had tried every object it can reach" in md
     assert "- explore, seed 2" in md and "- explore, seed 1" not in md
+
+
+def _three_base_runs(out: Path, seeds: tuple[int, ...]) -> None:
+    for cond in ("imitation", "alone"):
+        for seed in seeds:
+            rd = runner.run_path(out, cond, seed)
+            fake_run(rd, [(10.0 * seed, "r1", "black"), (30.0 + seed, "r2", "red"),
+                          (40.0, "r1", "yellow" if cond == "alone" else "black")], 60)
+            (rd / "status.jsonl").write_text("".join(
+                json.dumps({"id": r, "t": t, "extra": {"experience": 40.0 + seed + t,
+                                                       "regions": regions, "merges": 0.0}}) + "\n"
+                for t, regions in ((5.0, 2.0), (55.0, 3.0)) for r in ("r1", "r2")))
+
+
+def test_an_archive_pools_an_earlier_reports_runs(tmp_path):
+    exp = spec.load(ROOT / "configs/experiments/ch8_three_bases.toml").with_seeds(4)
+    whole, first, rest = tmp_path / "whole", tmp_path / "first", tmp_path / "rest"
+    for out, seeds in ((whole, (1, 2, 3, 4)), (first, (1, 2)), (rest, (3, 4))):
+        runner.prepare(exp, out)
+        _three_base_runs(out, seeds)
+    expected = report.build(whole)
+    report.build(first)
+    kept = tmp_path / "docs"  # what a results directory keeps: the tables, not the runs
+    kept.mkdir()
+    for name in ("experiment.json", "runs.csv", "episodes.csv"):
+        (kept / name).write_bytes((first / name).read_bytes())
+    got = report.build(rest, [kept])
+    for cond in ("imitation", "alone"):
+        want, have = expected["conditions"][cond], got["conditions"][cond]
+        assert (have["finished"], have["not_run"]) == (4, 0)
+        assert have["metrics"] == want["metrics"]  # finals too: runs.csv carries them now
+        assert have["per_episode"] == want["per_episode"]
+    saved = [json.loads((d / "summary.json").read_text()) for d in (whole, rest)]
+    assert saved[0]["comparisons"] == saved[1]["comparisons"]  # (NaN saved as null)
+    md = (rest / "report.md").read_text()
+    assert "- imitation, archived, code" in md and "seeds 1–2 (2)" in md
+    assert "seeds 3–4 (2)" in md and "status at its last delivery" not in md
+    # the pooled tables can themselves be archived: the seeds of four sessions in one table
+    with open(rest / "runs.csv") as f:
+        rows = [r for r in csv.DictReader(f) if r["status"] == "finished"]
+    assert len(rows) == 8 and {r["robots"] for r in rows} == {"r1 r2 r3 r4 b1 b2"}
+
+
+def test_an_older_table_without_end_status_is_approximated_and_said(tmp_path):
+    exp = spec.load(ROOT / "configs/experiments/ch8_three_bases.toml").with_seeds(2)
+    first, rest = tmp_path / "first", tmp_path / "rest"
+    for out, seeds in ((first, (1,)), (rest, (2,))):
+        runner.prepare(exp, out)
+        _three_base_runs(out, seeds)
+    report.build(first)
+    with open(first / "runs.csv") as f:  # the columns of a report made before the archive
+        rows = list(csv.DictReader(f))
+    old = [k for k in rows[0] if not k.startswith("final_") and k not in ("robots", "capped")]
+    with open(first / "runs.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, old, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    got = report.build(rest, [first])
+    regions = got["conditions"]["alone"]["metrics"]["final_regions"]
+    # seed 1: each robot's status at its last delivery (2 regions), seed 2: at the end (3)
+    assert (regions["n"], regions["mean"]) == (2, 2.5)
+    assert "status at its last delivery" in (rest / "report.md").read_text()
+
+
+def test_an_archive_of_another_experiment_is_refused(tmp_path):
+    a = spec.load(ROOT / "configs/experiments/ch8_three_bases.toml").with_seeds(1)
+    b = spec.load(ROOT / "configs/experiments/ctf3-nearest-vs-best.toml").with_seeds(1)
+    out, other = tmp_path / "out", tmp_path / "other"
+    runner.prepare(a, out)
+    runner.prepare(b, other)
+    report.build(other)
+    with pytest.raises(ConfigError, match="experiment 'ctf3-nearest-vs-best', not 'ch8-three-bases'"):
+        report.build(out, [other])
+    with pytest.raises(ConfigError, match="no experiment.json"):
+        report.build(out, [tmp_path / "nowhere"])
