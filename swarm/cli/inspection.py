@@ -157,6 +157,13 @@ def debug(
              + "".join(f", {w} {k}" for w, k in carries["why"].items()) + ")") if carries else "-",
             f"{r['regions']:.0f} / {r['splits']:.0f} / {r['merges']:.0f}" if "regions" in r else "-")
     console.print(table)
+    for rid, r in summary["robots"].items():
+        imp = r.get("imports")
+        if imp:
+            credit = "; ".join(f"{b}: " + ", ".join(f"{k} {n}" for k, n in sorted(
+                row.items(), key=lambda kv: -kv[1])) for b, row in sorted(imp["credited"].items()))
+            console.print(f"{rid} imported {imp['episodes']} episodes ({imp['interactions']} "
+                          f"interactions); the others' deliveries it credited to: {credit}")
     if json_file is not None:
         json_file.write_text(json.dumps(summary, indent=1))
     if out is not None:
