@@ -13,9 +13,10 @@ it, `next` the action then chosen, `change` the split or merge it caused, `why` 
 failed skill gave (SkillStep.why) and `robot_near` the distance of the nearest robot in view
 when it ended. Episodes an imitating robot imports (§8.5) are written too, one line each:
 
-    {"robot", "kind": "import", "t", "demonstrator", "actions", "durations", "r", "rho", "holding"}
+    {"robot", "kind": "import", "t", "demonstrator", "actions", "durations", "r", "rho", "holding", "o"}
 
-(`holding`: whether the imported interaction starts with the object held, from o[0]). The
+(`holding`: whether the imported interaction starts with the object held, from o[0]; `o` the
+m + 1 observations as the importer reconstructed them). The
 summary's `imports` compares them with the truth: for each delivery to a base by another
 robot, what the importers credited its reward to (the imported interaction whose r is the
 largest within `MATCH_SECONDS` after it). The summary says,
@@ -95,7 +96,8 @@ def trace(scenario: Scenario, seed: int, sim_seconds: float, out: Path | None = 
                        "durations": [round(float(d), 3) for d in ep.durations],
                        "r": [round(float(r), 3) for r, _ in ep.reward_splits],
                        "rho": [round(float(x), 5) for _, x in ep.reward_splits],
-                       "holding": [bool(o[0] == 0.0) for o in ep.observations[:-1]]}
+                       "holding": [bool(o[0] == 0.0) for o in ep.observations[:-1]],
+                       "o": [[round(float(x), 3) for x in o] for o in ep.observations]}
                 imports.setdefault(rid, []).append(rec)
                 if fh is not None:
                     fh.write(json.dumps(rec) + "\n")

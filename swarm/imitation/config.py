@@ -56,6 +56,10 @@ class ImitationConfig(Params, key="imitator"):
     low base as 9,771 (measured, ctf3 seed 2). For robots of one design the drifts are equal and
     the scale is 1; robots that show well-being on other scales are rescaled by their drift.
     Without a drift measured yet the scale is 1."""
+    applicable_votes: bool = param(True, choices=(False, True))
+    """Votes only from skills that apply in the demonstrator's state (ours, default): a step
+    that starts with D holding an object gets no vote from a skill that needs an empty gripper
+    (`Goal.free_gripper`). False: every skill votes on every step, as Eq. 8.18 reads."""
     min_reward: float = param(1.0, lo=0.0)
     """A recognised trace is imported when its approximated transition rewards (Eq. 5.11: the
     significant changes, not the steady reward rate) sum to at least this in absolute value

@@ -46,6 +46,10 @@ class Goal:
     c_a: float
     name: str = ""
     """The action's name (for the imitation log); default the bound skill's."""
+    free_gripper: bool = False
+    """The imitator's own skill applies only with an empty gripper (hand-made "approach the
+    nearest object" ends at once when it starts holding one), so it explains no step that the
+    demonstrator starts holding an object (`ImitationConfig.applicable_votes`)."""
 
     @property
     def label(self) -> str:
@@ -199,6 +203,15 @@ class Imitator:
             bound = [j for j, g in enumerate(goals) if name in g.skill.objects]
             if len(changed) and bound:
                 step_votes[np.ix_(changed, bound)] = 0.0
+        # a skill that does not apply in D's state explains none of its steps: while D holds an
+        # object, "approach object" voted for approaching the next free one as D crept forward
+        # closing its jaws or carried past it, and took the collection's 10 (or a base's reward)
+        # as a holding -> holding self-loop (measured, ch8_three_bases seed 1: 359 such imports
+        # in 5,000 s, which raised Q(approach object | holding) above Q(approach black | holding))
+        free = [j for j, g in enumerate(goals) if g.free_gripper]
+        if self.config.applicable_votes and free:
+            held_before = np.flatnonzero(ids[:-1, 1] >= 0) + 1
+            step_votes[np.ix_(held_before, free)] = 0.0
         traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k,
                            self.config.min_trace_steps)
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:

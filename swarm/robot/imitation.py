@@ -6,9 +6,11 @@ geometry for what another robot holds, and its own actions as goals with progres
 - learned skills: their bound skill and the C_s, C_a the skill layer calibrated (Eq. 6.5);
 - hand-made skills (§8.6.1 "predefined skills ... provided by the skill layer"): "approach the
   nearest object" is decrease distance(object), successful when the object is between the jaws
-  (C_s = chassis front + jaw depth); "approach base b" is decrease distance(b), successful on the
-  base (C_s = its radius); both abort beyond the sensor range (C_a). Our reading of §8.6.1.
-  "lift the held object" is increase height(held), done at 90 % of the robot's lift.
+  (C_s = chassis front + jaw depth), and applies only with an empty gripper as the skill does
+  (it explains no step the demonstrator starts holding an object); "approach base b" is
+  decrease distance(b), successful on the base (C_s = its radius); both abort beyond the
+  sensor range (C_a). Our reading of §8.6.1. "lift the held object" is increase height(held),
+  done at 90 % of the robot's lift.
 """
 
 from __future__ import annotations
@@ -50,7 +52,8 @@ def manual_goals(skills: Sequence, robot: RobotConfig, base_radius: dict[str, fl
     out = []
     for s in skills:
         if isinstance(s, ApproachObject):
-            out.append(Goal(BoundSkill(_APPROACH, ("object",)), b.front + b.depth, reach, s.name))
+            out.append(Goal(BoundSkill(_APPROACH, ("object",)), b.front + b.depth, reach, s.name,
+                            free_gripper=True))
         elif isinstance(s, ApproachBase):
             out.append(Goal(BoundSkill(_APPROACH, (s.base_id,)), base_radius[s.base_id], reach, s.name))
         elif isinstance(s, LiftObject):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -158,3 +159,39 @@ def test_a_lone_voted_step_at_the_delivery_does_not_take_its_reward(min_trace_st
         imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), GOALS)
     rewarded = [ep.actions[i] for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
     assert rewarded == [rewarded_action]
+
+
+def _grasp(k: int, n: int) -> tuple[Perception, SeenRobot]:
+    """D drives north along x = 3 to the ball at (3, 2); from tick 32 the ball is between its
+    jaws (as the imitator's body judges it) but D has not closed them yet: it creeps on, pushing
+    the ball, towards the other object (8) ahead, and closes them in the last tick, when its LED
+    shows the collection (10). The red base lies behind it."""
+    y = 1.7 * k / 32 if k <= 32 else 1.7 + 0.05 * (k - 32)
+    led = -100.0 - 0.01 * k + (10.0 if k == n - 1 else 0.0)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, max(2.0, y + 0.3), 0.09, 0.0)
+    other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, 4.5, 0.09, 0.0)
+    p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
+                   bases=(SeenBase("red", 3.0, -3.5, 0.6),), robots=(d,))
+    return p, d
+
+
+@pytest.mark.parametrize("applicable_votes", [True, False])
+def test_approach_object_explains_no_step_that_starts_with_the_object_held(applicable_votes):
+    """The collection's reward belongs to the approach that ends holding the ball. While D holds
+    it (by the imitator's jaws) and creeps towards the next object, the imitator's own "approach
+    object" does not apply (its skill ends at once when it starts holding); when it votes anyway
+    (the reading of Eq. 8.18 alone) it takes the 10 as a holding -> holding interaction, the
+    self-loop that raised Q(approach object | holding) above the far base in ch8_three_bases."""
+    goals = [replace(GOALS[0], c_a=3.0, free_gripper=True), GOALS[1]]
+    imi, strategy = _imitator(applicable_votes=applicable_votes), _strategy()
+    imported = []
+    for k in range(38):
+        p, _ = _grasp(k, 38)
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), goals)
+    rewarded = [(ep.actions[i], bool(ep.observations[i][0] == 0.0), bool(ep.observations[i + 1][0] == 0.0))
+                for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
+    if applicable_votes:
+        assert rewarded == [(0, False, True)], "approach object, from free to holding"
+    else:
+        assert (0, True, True) in rewarded, rewarded
