@@ -143,13 +143,18 @@ def experiment_report(
     archive: Annotated[list[Path] | None, typer.Option(
         help="An earlier report directory of the same experiment (e.g. docs/results/NAME; "
              "repeatable): its finished runs count for the seeds DIRECTORY has not run.")] = None,
+    archive_condition: Annotated[list[str] | None, typer.Option(
+        help="Take only this condition's runs from the archives (repeatable; default all), e.g. "
+             "when code changed what another condition computes.")] = None,
 ) -> None:
     """(Re)build runs.csv, episodes.csv, summary.json, plots and report.md from saved runs."""
     from rich.console import Console
 
     from swarm.experiment import report
 
-    report.build(directory, archive or ())
+    if archive_condition and not archive:
+        raise fail("--archive-condition needs --archive")
+    report.build(directory, archive or (), archive_condition or ())
     _print_report_paths(Console(soft_wrap=True), directory)
 
 

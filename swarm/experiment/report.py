@@ -58,21 +58,28 @@ def task_start(sc: cfgmod.Scenario, robots: list[str]) -> dict[str, float]:
     return out
 
 
-def collect(out: Path, archives: Sequence[Path] = ()) -> dict:
+def collect(out: Path, archives: Sequence[Path] = (), only: Sequence[str] = ()) -> dict:
     """Load every run of the experiment in `out`: episodes, totals, per-index series, failures;
-    the pairs `out` has not finished from the first archive that has them."""
+    the pairs `out` has not finished from the first archive that has them (with `only`, of
+    those conditions alone: the others' archived runs were made by code that computes them
+    differently)."""
     rec_path = out / "experiment.json"
     if not rec_path.exists():
         raise ConfigError(f"{out} is not an experiment directory (no experiment.json); "
                           "run `swarm experiment run` first")
     rec = json.loads(rec_path.read_text())
+    unknown = [c for c in only if c not in rec["conditions"]]
+    if unknown:
+        raise ConfigError(f"no condition {unknown[0]!r} in {out} (conditions: "
+                          f"{', '.join(rec['conditions'])})")
     own_code = (rec.get("code") or {}).get("commit", "unknown")[:10]
     archived: dict[tuple[str, int], archive.ArchivedRun] = {}
     for a in archives:
         a_rec, a_runs = archive.load(Path(a))
         archive.check_compatible(rec, a_rec, Path(a))
         for key, run in a_runs.items():
-            archived.setdefault(key, run)
+            if not only or key[0] in only:
+                archived.setdefault(key, run)
     seeds = sorted(set(rec["seeds"]) | {s for (cond, s) in archived if cond in rec["conditions"]})
     rec = {**rec, "seeds": seeds, "own_seeds": list(rec["seeds"]),
            "archives": [str(a) for a in archives]}
@@ -173,9 +180,9 @@ def _sentence(name: str, a: str, b: str, c: Comparison) -> str:
             f"p = {c.p:.2g} ({verdict} at the 5 % level).")
 
 
-def build(out: Path, archives: Sequence[Path] = ()) -> dict:
+def build(out: Path, archives: Sequence[Path] = (), only: Sequence[str] = ()) -> dict:
     """Write every output of the report into `out`; returns summary.json's content."""
-    data = collect(out, archives)
+    data = collect(out, archives, only)
     rec = data["record"]
     conds = data["conditions"]
     k = _max_index(data)

@@ -187,3 +187,19 @@ def test_an_archive_of_another_experiment_is_refused(tmp_path):
         report.build(out, [other])
     with pytest.raises(ConfigError, match="no experiment.json"):
         report.build(out, [tmp_path / "nowhere"])
+
+
+def test_an_archive_can_lend_one_condition_only(tmp_path):
+    """After a change to what imitation computes, the robots alone of an earlier report still
+    count; its imitation runs must not."""
+    exp = spec.load(ROOT / "configs/experiments/ch8_three_bases.toml").with_seeds(4)
+    first, rest = tmp_path / "first", tmp_path / "rest"
+    for out, seeds in ((first, (1, 2)), (rest, (3, 4))):
+        runner.prepare(exp, out)
+        _three_base_runs(out, seeds)
+    report.build(first)
+    got = report.build(rest, [first], only=["alone"])
+    assert got["conditions"]["alone"]["finished"] == 4
+    assert got["conditions"]["imitation"]["finished"] == 2
+    with pytest.raises(ConfigError, match="no condition 'alon' in"):
+        report.build(rest, [first], only=["alon"])
