@@ -150,7 +150,11 @@ def held_object(view: Perception, front: float, depth: float, half_span: float) 
     """Id of the object between the demonstrator's jaws in its own view, -1 if none.
 
     The imitator cannot see another robot's gripper state; it judges it with its own body's
-    geometry (front of chassis, jaw depth, half span): the same test its grip reflex uses."""
+    geometry (front of chassis, jaw depth, half span): the zone its jaws seize from. Its own
+    "approach object" closes them only once the object is deeper in (80 % of the depth, clear
+    of the jaws) and the LED shows the collection a few ticks later, so a demonstrator counts as
+    holding a little before it does (0.2-0.6 s in ch8_three_bases); the votes of skills that need
+    an empty gripper stop there (`Imitator.understand`)."""
     for o in view.objects:
         if front <= o.x <= front + depth and abs(o.y) < half_span:
             return o.id
