@@ -56,6 +56,11 @@ class ImitationConfig(Params, key="imitator"):
     low base as 9,771 (measured, ctf3 seed 2). For robots of one design the drifts are equal and
     the scale is 1; robots that show well-being on other scales are rescaled by their drift.
     Without a drift measured yet the scale is 1."""
+    held: str = param("gripper", choices=("gripper", "geometry"))
+    """What a demonstrator holds: "gripper" (ours, default) what the world shows of its jaws
+    (closed on an object); "geometry" an object between its jaws as the imitator's own body
+    judges it, the imitator's only means when the jaws cannot be seen
+    (`Imitator.demonstrator_view` says what changed)."""
     applicable_votes: bool = param(True, choices=(False, True))
     """Votes only from skills that apply in the demonstrator's state (ours, default): a step
     that starts with D holding an object gets no vote from a skill that needs an empty gripper

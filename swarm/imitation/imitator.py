@@ -28,10 +28,13 @@ from swarm.imitation.recognize import StrategyView, observation_likelihood, reco
 from swarm.imitation.transform import demonstrator_view, held_object, within_sensor
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
-from swarm.protocol import Perception, SeenRobot, SelfState
+from swarm.protocol import Perception, SeenObject, SeenRobot, SelfState
 from swarm.skill.functions import BoundSkill, Percept, progress
 
 Chooser = Callable[[Sequence[str]], Sequence[str]]
+
+UNSEEN_HELD = 2**31 - 1
+"""Object id of what a demonstrator holds out of the imitator's sight (`Imitator.demonstrator_view`)."""
 
 LOG_SIZE = 50
 """Recognitions kept in the imitation log (knowledge checkpoint, `swarm` inspection)."""
@@ -167,15 +170,34 @@ class Imitator:
         return out
 
     def demonstrator_view(self, p: Perception, d: SeenRobot) -> Perception:
-        """I^D of Eq. 8.7, with D's held object judged by the imitator's own body (the imitator
-        itself appears in it with LED 0: no Upsilon of ours reads the LED)."""
+        """I^D of Eq. 8.7, with what D holds (the imitator itself appears in it with LED 0: no
+        Upsilon of ours reads the LED).
+
+        `imitator.held = "gripper"` (default): D holds an object when the world shows its jaws
+        closed on one (`SeenRobot.gripper`, as §9's validity checks read it), the object between
+        its jaws; one the imitator cannot see (beyond its range) is put where D's jaws are, so
+        D's state is "holding" whether or not the imitator sees the object. "geometry": an
+        object between D's jaws, judged with the imitator's own body, is held, whatever the jaws
+        do (`held_object`). Why: with "geometry" a demonstrator counted as holding before it
+        closed its jaws, and as empty-handed when its object lay beyond the imitator's range, so
+        a carry seen at the edge of the range became "approach black" from empty to empty with
+        the base's 10,000 in 0.3-0.9 s (14 such imports in 5,000 s of ch8_three_bases seed 1,
+        and Q values up to 65,000 in the regions they fed)."""
         b = self.body
         v = within_sensor(demonstrator_view(p, d, self.robot_id), b.sensor_range, b.fov_deg)
         held = held_object(v, b.front, b.depth, b.half_span)
-        if held >= 0:
-            v = Perception(v.tick, v.t, SelfState(0.0, 0.0, "holding", False, False, held),
-                           v.objects, v.bases, v.robots, ())
-        return v
+        objects = v.objects
+        if self.config.held == "gripper":
+            if d.gripper != "holding":
+                return v
+            if held < 0:  # out of the imitator's sight: where D's jaws hold it
+                held = UNSEEN_HELD
+                objects = (*objects, SeenObject(held, "unseen", 0.0, 0.0, 0.0, 0.0,
+                                                b.front + b.depth / 2, 0.0, 0.0, 0.0))
+        elif held < 0:
+            return v
+        return Perception(v.tick, v.t, SelfState(0.0, 0.0, "holding", False, False, held),
+                          objects, v.bases, v.robots, ())
 
     def _derive(self, p: Perception, d: SeenRobot) -> tuple[np.ndarray, Percept, tuple[int, int]]:
         """What recognition needs of a frame, computed once, when first read: O^D's entry

@@ -43,7 +43,7 @@ def _carry(k: int, n: int) -> tuple[Perception, SeenRobot]:
     y = 0 to the red base at (3, 3.5), holding an object in its jaws; it delivers at the end."""
     y = 3.2 * k / (n - 1)
     led = -100.0 - 0.01 * k + (20.0 if k == n - 1 else 0.0)
-    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led, "holding")
     held = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + 0.28, 0.09, 0.0)
     p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(held,),
                    bases=(SeenBase("red", 3.0, 3.5, 0.6),), robots=(d,))
@@ -115,7 +115,7 @@ def _deliver(k: int, n: int) -> tuple[Perception, SeenRobot]:
     y = 3.0 * min(k, 36) / 36
     last = k == n - 1
     led = -100.0 - 0.01 * k + (20.0 if last else 0.0)
-    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led, "closed" if last else "holding")
     ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + (1.0 if last else 0.28), 0.09, 0.0)
     other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, -2.0, -2.0, 0.09, 0.0)
     p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
@@ -139,7 +139,7 @@ def _deliver_standing(k: int, n: int) -> tuple[Perception, SeenRobot]:
     step that "approach object" votes for, with the reward in it (seen in ctf3)."""
     y = 3.0 * min(k, 36) / 36 - (0.05 if k == n - 1 else 0.0)
     led = -100.0 - 0.01 * k + (20.0 if k == n - 1 else 0.0)
-    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led, "holding")
     ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, y + 0.28, 0.09, 0.0)
     other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, -3.0, 0.09, 0.0)
     p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
@@ -168,7 +168,7 @@ def _grasp(k: int, n: int) -> tuple[Perception, SeenRobot]:
     shows the collection (10). The red base lies behind it."""
     y = 1.7 * k / 32 if k <= 32 else 1.7 + 0.05 * (k - 32)
     led = -100.0 - 0.01 * k + (10.0 if k == n - 1 else 0.0)
-    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led, "holding" if k == n - 1 else "open")
     ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, max(2.0, y + 0.3), 0.09, 0.0)
     other = SeenObject(8, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, 4.5, 0.09, 0.0)
     p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball, other),
@@ -182,9 +182,10 @@ def test_approach_object_explains_no_step_that_starts_with_the_object_held(appli
     it (by the imitator's jaws) and creeps towards the next object, the imitator's own "approach
     object" does not apply (its skill ends at once when it starts holding); when it votes anyway
     (the reading of Eq. 8.18 alone) it takes the 10 as a holding -> holding interaction, the
-    self-loop that raised Q(approach object | holding) above the far base in ch8_three_bases."""
+    self-loop that raised Q(approach object | holding) above the far base in ch8_three_bases.
+    (Judged by geometry: with the jaws seen, D holds nothing until it closes them.)"""
     goals = [replace(GOALS[0], c_a=3.0, free_gripper=True), GOALS[1]]
-    imi, strategy = _imitator(applicable_votes=applicable_votes), _strategy()
+    imi, strategy = _imitator(applicable_votes=applicable_votes, held="geometry"), _strategy()
     imported = []
     for k in range(38):
         p, _ = _grasp(k, 38)
@@ -195,3 +196,22 @@ def test_approach_object_explains_no_step_that_starts_with_the_object_held(appli
         assert rewarded == [(0, False, True)], "approach object, from free to holding"
     else:
         assert (0, True, True) in rewarded, rewarded
+
+
+@pytest.mark.parametrize("held", ["gripper", "geometry"])
+def test_a_carry_whose_object_the_imitator_cannot_see_is_still_a_carry(held):
+    """D carries to red as in `_carry`, but its object lies beyond the imitator's sight (it is
+    not in the imitator's perception); the world shows D's jaws closed on an object. Read from
+    the jaws, D holds one all along; judged by geometry, D drives to red empty-handed and the
+    delivery's reward lands on an empty -> empty interaction (in ch8_three_bases: "approach
+    black" from empty to empty, 10,000 in under a second)."""
+    imi, strategy = _imitator(held=held), _strategy()
+    imported = []
+    for k in range(40):
+        p, d = _carry(k, 40)
+        p = replace(p, objects=())
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), GOALS)
+    (ep,) = imported
+    assert ep.actions[-1] == 1
+    holding = [bool(o[0] == 0.0) for o in ep.observations]
+    assert all(holding[:-1]) if held == "gripper" else not any(holding), holding
