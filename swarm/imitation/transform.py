@@ -149,8 +149,9 @@ def within_sensor(view: Perception, sensor_range: float, fov_deg: float) -> Perc
 def held_object(view: Perception, front: float, depth: float, half_span: float) -> int:
     """Id of the object between the demonstrator's jaws in its own view, -1 if none.
 
-    The imitator cannot see another robot's gripper state; it judges it with its own body's
-    geometry (front of chassis, jaw depth, half span): the zone its jaws seize from. Its own
+    The "geometry" reading of `ImitationConfig.held` (the default reads the jaws the world
+    shows): the imitator judges it with its own body's geometry (front of chassis, jaw depth,
+    half span), the zone its jaws seize from, among the objects it sees. Its own
     "approach object" closes them only once the object is deeper in (80 % of the depth, clear
     of the jaws) and the LED shows the collection a few ticks later, so a demonstrator counts as
     holding a little before it does (0.2-0.6 s in ch8_three_bases); the votes of skills that need

@@ -2,7 +2,8 @@
 
 The imitator judges what it sees with its own means (§8.3, §8.4.2): its own preprocessing
 Upsilon_s (the strategy's observation), its own skill-layer perception I_a, its own gripper
-geometry for what another robot holds, and its own actions as goals with progress thresholds:
+geometry for where another robot holds an object (what it holds is read from the jaws the world
+shows, `imitator.held`), and its own actions as goals with progress thresholds:
 - learned skills: their bound skill and the C_s, C_a the skill layer calibrated (Eq. 6.5);
 - hand-made skills (§8.6.1 "predefined skills ... provided by the skill layer"): "approach the
   nearest object" is decrease distance(object), successful when the object is between the jaws
