@@ -69,6 +69,10 @@ class SmdpModel:
         self._actions: dict[int, set[int]] = {}
         self._n_s: dict[int, int] = {}
         self.n_transitions = 0
+        self._pw: dict[int, list[tuple[int, float]]] = {}
+        """`predecessor_weights` per successor, dropped whenever a weight it holds can change."""
+        self._sorted_actions: dict[int, tuple[int, ...]] = {}
+        """`actions` per region, dropped when the region's action set changes."""
 
     # -- updates ------------------------------------------------------------------------------
     def add(self, s: int, a: int, s2: int, duration: float, reward: float, reward_rate: float,
@@ -119,6 +123,12 @@ class SmdpModel:
             succ = self._out[key] = {}
             self._sa[key] = [0, 0]
             self._actions.setdefault(s, set()).add(a)
+            self._sorted_actions.pop(s, None)
+        # n(s, a) changes, so does every weight P(s'|s, a) gamma(s, a, s') of this pair
+        pw = self._pw
+        for t in succ:
+            pw.pop(t, None)
+        pw.pop(s2, None)
         st = succ.get(s2)
         if st is None:
             st = succ[s2] = [0, 0.0, 0.0, 0.0, 0, 0.0]
@@ -152,7 +162,9 @@ class SmdpModel:
     def _forget_sa(self, key: tuple[int, int]) -> None:
         for s2 in self._out.pop(key, {}):
             self._drop_pred(s2, key)
+            self._pw.pop(s2, None)
         del self._sa[key]
+        self._sorted_actions.pop(key[0], None)
         acts = self._actions[key[0]]
         acts.discard(key[1])
         if not acts:
@@ -163,6 +175,8 @@ class SmdpModel:
 
         Returns the other regions whose statistics changed (predecessors of the dropped ones)."""
         regions = set(regions)
+        self._pw.clear()
+        self._sorted_actions.clear()
         for s in regions:
             for a in list(self._actions.get(s, ())):
                 n, _ = self._sa[(s, a)]
@@ -189,7 +203,14 @@ class SmdpModel:
     # -- structure ----------------------------------------------------------------------------
     def actions(self, s: int) -> list[int]:
         """Actions tried in s, ascending."""
-        return sorted(self._actions.get(s, ()))
+        return list(self.sorted_actions(s))
+
+    def sorted_actions(self, s: int) -> tuple[int, ...]:
+        """`actions` as a tuple, kept between changes of the region's action set (the hot path)."""
+        acts = self._sorted_actions.get(s)
+        if acts is None:
+            acts = self._sorted_actions[s] = tuple(sorted(self._actions.get(s, ())))
+        return acts
 
     def successors(self, s: int, a: int) -> list[int]:
         """succ_a(s) = {s' | P(s'|s, a) > 0} (§5.5.1), ascending."""
@@ -297,12 +318,16 @@ class SmdpModel:
                 n_actions: int) -> dict[int, float]:
         """{a: Q(s, a)} of the actions tried in s below `n_actions`, ascending (`q_value` each)."""
         return {a: self.q_value(s, a, values, default)
-                for a in sorted(self._actions.get(s, ())) if a < n_actions}
+                for a in self.sorted_actions(s) if a < n_actions}
 
     def predecessor_weights(self, s2: int) -> list[tuple[int, float]]:
         """(s, `backup_weight(s, a, s')`) of every pair (s, a) that led to s', in ascending (s, a)."""
-        out, sa = self._out, self._sa
-        return [(key[0], out[key][s2][GSUM] / sa[key][0]) for key in sorted(self._pred.get(s2, ()))]
+        pw = self._pw.get(s2)
+        if pw is None:
+            out, sa = self._out, self._sa
+            pw = self._pw[s2] = [(key[0], out[key][s2][GSUM] / sa[key][0])
+                                 for key in sorted(self._pred.get(s2, ()))]
+        return pw
 
     def backup_weight(self, s: int, a: int, s2: int) -> float:
         """P(s'|s, a) gamma(s, a, s'): how much a change of V(s') moves Q(s, a)."""

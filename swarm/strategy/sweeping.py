@@ -194,9 +194,12 @@ class PrioritizedSweeping:
         """V(s) <- max_a Q(s, a) (Eq. 5.15); queue predecessors; returns |Delta V(s)|."""
         if self.untried == "elsewhere":
             tried = self._tried_q[s] = self._tried(s)
-            missing = [self.untried_q(a) if tried else self.initial_q
-                       for a in range(self.n_actions) if a not in tried]
-            new = float(max([*tried.values(), *missing], default=self.initial_q))
+            if len(tried) == self.n_actions:  # every action tried: no prior takes part
+                new = float(max(tried.values()))
+            else:
+                missing = [self.untried_q(a) if tried else self.initial_q
+                           for a in range(self.n_actions) if a not in tried]
+                new = float(max([*tried.values(), *missing], default=self.initial_q))
         else:
             new = self.best_q(s)
         values = self.values
