@@ -65,6 +65,21 @@ class ImitationConfig(Params, key="imitator"):
     """Votes only from skills that apply in the demonstrator's state (ours, default): a step
     that starts with D holding an object gets no vote from a skill that needs an empty gripper
     (`Goal.free_gripper`). False: every skill votes on every step, as Eq. 8.18 reads."""
+    condense: str = param("action", choices=("action", "region"))
+    """What one imported interaction is. "region": one per run of equal regions of the
+    recognised path (Eq. 8.24 as printed, the earlier reading), so a carry the imitator watches
+    through several of its regions becomes several pieces. "action" (ours, default): the
+    consecutive pieces explained by the same skill are one interaction, from where the skill was
+    first recognised to where it ended, as the imitator's own skills run: an own interaction
+    lasts until its skill ends and the strategy does not choose again at region boundaries
+    (swarm/robot/learning.py). Why: a piece "approach yellow" from one holding region into
+    another, with no reward, says Q(s, yellow) = gamma V(s'), and V(s') is the best action's
+    value there, black's; so pieces let cheap bases inherit the value of choosing black later,
+    which the imitator's own "approach yellow" cannot do. Measured (ch8_three_bases, imitation,
+    seed 1, 3,000 s): 605 imported yellow holding -> holding pieces (median 2.5 s) against one
+    of the robots' own; in holding regions after a robot's first black delivery Q(yellow) was
+    above Q(black) with black tried more than three times and not always failing in 49 of 166
+    decisions (alone: 11 of 148)."""
     min_reward: float = param(1.0, lo=0.0)
     """A recognised trace is imported when its approximated transition rewards (Eq. 5.11: the
     significant changes, not the steady reward rate) sum to at least this in absolute value

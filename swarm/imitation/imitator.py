@@ -24,7 +24,13 @@ import numpy as np
 
 from swarm.imitation.config import ImitationConfig
 from swarm.imitation.integrate import ImportedEpisode, approximate_motivation, episode, tick_rewards
-from swarm.imitation.recognize import StrategyView, observation_likelihood, recognize, timeline
+from swarm.imitation.recognize import (
+    StrategyView,
+    merge_action_runs,
+    observation_likelihood,
+    recognize,
+    timeline,
+)
 from swarm.imitation.transform import demonstrator_view, held_object, within_sensor
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
@@ -236,6 +242,8 @@ class Imitator:
             step_votes[np.ix_(held_before, free)] = 0.0
         traces = recognize(view, obs, times, step_votes, self.config.theta_obs, self.config.k,
                            self.config.min_trace_steps)
+        if self.config.condense == "action":  # one interaction per skill run, as own ones
+            traces = [merge_action_runs(tr) for tr in traces]
         if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
             last = traces[-1][-1]
             p_end = observation_likelihood(view, obs[-1:], self.config.k)[0]

@@ -139,6 +139,20 @@ def _retrieve(v_end: np.ndarray, phi: np.ndarray, start: int, end: int,
     return steps
 
 
+def merge_action_runs(trace: Sequence[Step]) -> list[Step]:
+    """Consecutive interactions of one trace with the same skill as one interaction, from the
+    first one's start and region to the last one's end and next region (`imitator.condense =
+    "action"`, the imitator's default; see `swarm.imitation.imitator`)."""
+    out: list[Step] = []
+    for st in trace:
+        if out and out[-1].action == st.action and out[-1].end == st.start:
+            last = out[-1]
+            out[-1] = Step(last.start, st.end, last.region, st.action, st.next_region)
+        else:
+            out.append(st)
+    return out
+
+
 def recognize(view: StrategyView, obs: np.ndarray, times: np.ndarray, step_votes: np.ndarray,
               theta_obs: float, k: int = 5, min_steps: int = 1) -> list[list[Step]]:
     """Alg. 2: the understood state transitions of an observed episode, as separate traces.

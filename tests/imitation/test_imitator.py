@@ -10,7 +10,7 @@ import pytest
 
 from swarm.imitation.config import ImitationConfig
 from swarm.imitation.imitator import Body, Goal, Imitator, progress_matrix
-from swarm.imitation.recognize import view_of
+from swarm.imitation.recognize import StrategyView, transition_matrix, view_of
 from swarm.protocol import Perception, SeenBase, SeenObject, SeenRobot, SelfState
 from swarm.robot.preprocess import collect_observation, factored_perception
 from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
@@ -215,3 +215,32 @@ def test_a_carry_whose_object_the_imitator_cannot_see_is_still_a_carry(held):
     assert ep.actions[-1] == 1
     holding = [bool(o[0] == 0.0) for o in ep.observations]
     assert all(holding[:-1]) if held == "gripper" else not any(holding), holding
+
+
+def _two_region_view() -> StrategyView:
+    """An imitator whose holding observations fall into two regions by the held object's
+    distance to red: 10 beyond 1.7 m, 11 nearer (every pair's T uniform, two actions)."""
+    d = np.linspace(0.2, 3.4, 17)
+    obs = np.stack([np.zeros_like(d), d, np.zeros_like(d)], axis=1)
+    labels = np.where(d > 1.7, 10, 11)
+    return StrategyView((10, 11), obs, labels, np.ones(3), transition_matrix((10, 11), 2, lambda *a: 0.0))
+
+
+@pytest.mark.parametrize("condense", ["action", "region"])
+def test_a_carry_through_two_regions_is_one_interaction_as_the_imitators_own(condense):
+    """D carries to red through both of the imitator's holding regions. Piece by piece (Eq.
+    8.24 as printed) that is a rewardless "approach red" from region 10 into region 11 and the
+    rewarded rest; merged by skill (the default) it is one carry from 10, as the imitator's own
+    approach would be."""
+    imi, view = _imitator(condense=condense), _two_region_view()
+    imported = []
+    for k in range(40):
+        p, _ = _carry(k, 40)
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view, GOALS)
+    (ep,) = imported
+    rewards = [round(r) for r, _ in ep.reward_splits]
+    assert sum(ep.durations) == pytest.approx(0.1 * 39)
+    if condense == "action":
+        assert (ep.actions, rewards) == ((1,), [40])
+    else:
+        assert (ep.actions, rewards) == ((1, 1), [0, 40])

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from swarm.imitation.recognize import (
+    Step,
     StrategyView,
+    merge_action_runs,
     observation_likelihood,
     recognize,
     transition_matrix,
@@ -90,6 +92,32 @@ def test_a_region_run_of_one_step_at_the_end_joins_the_interaction_before_it():
     (trace,) = recognize(_view(), x, times, v, theta_obs=0.3, k=3, min_steps=2)
     assert [(s.start, s.end, s.region, s.action, s.next_region) for s in trace] == [
         (0, 3, 10, 0, 11), (3, 8, 11, 1, 12)]
+
+
+def test_one_skill_through_several_regions_is_one_interaction_when_runs_are_merged():
+    """D drives from x = 0 to x = 10 with one skill (1) through s0, s1 and s2. Eq. 8.24 as
+    printed gives one interaction per region run, (s0, a1, s1), (s1, a1, s2), (s2, a1, s2);
+    merged by action (`imitator.condense = "action"`) it is one, (s0, a1, s2), from the first
+    step to the last, as the imitator's own "a1" would run; a change of skill still starts a
+    new one."""
+    x = np.array([0, 0, 0, 5, 5, 5, 5, 10, 10, 10, 10], dtype=float)[:, None]
+    times = np.arange(11) * 0.1
+    v = np.zeros((11, 3))
+    v[1:, 1] = 0.7
+    (trace,) = recognize(_view(), x, times, v, theta_obs=0.3, k=3)
+    assert [(s.start, s.end, s.region, s.action, s.next_region) for s in trace] == [
+        (0, 3, 10, 1, 11), (3, 7, 11, 1, 12), (7, 10, 12, 1, 12)]
+    assert [(s.start, s.end, s.region, s.action, s.next_region) for s in merge_action_runs(trace)] == [
+        (0, 10, 10, 1, 12)]
+    x2, t2, v2 = _episode()  # skill 0, then skill 1: two interactions either way
+    (two,) = recognize(_view(), x2, t2, v2, theta_obs=0.3, k=3)
+    assert merge_action_runs(two) == two
+
+
+def test_merging_keeps_gaps_and_alternations_apart():
+    steps = [Step(0, 3, 10, 1, 11), Step(3, 5, 11, 0, 11), Step(5, 8, 11, 0, 12), Step(9, 12, 12, 0, 10)]
+    assert merge_action_runs(steps) == [Step(0, 3, 10, 1, 11), Step(3, 8, 11, 0, 12), Step(9, 12, 12, 0, 10)]
+    assert merge_action_runs([]) == []
 
 
 def test_nothing_understood_gives_no_trace_and_bad_shapes_are_named():
