@@ -19,9 +19,10 @@ Where the thesis leaves a choice, ours (each also named where it is made):
   underflows nor dies on one zero.
 - RETRIEVE condenses the best path into runs of equal regions (Eq. 8.24): one interaction per run,
   from the run's first tick to the next run's first tick (the last run to the window's end), its
-  action a_ml by Eq. 8.19/8.20 over the run's steps. Alg. 3 walks back from the best final region
-  as printed; it labels each run's time span with the region before it, which we read as an
-  off-by-one in the pseudo-code.
+  action a_ml by Eq. 8.19/8.20 over the run's steps. By default the imitator then joins the
+  consecutive runs of one skill into one interaction (`merge_action_runs`, `imitator.condense`).
+  Alg. 3 walks back from the best final region as printed; it labels each run's time span with
+  the region before it, which we read as an off-by-one in the pseudo-code.
 - Alg. 2 line 11 writes "max_a P_a(o_t | s_t = s)"; we read it as P(o_t | s_t = s) of Eq. 8.17.
 """
 
