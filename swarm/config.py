@@ -211,6 +211,14 @@ class RobotConfig(Params, key="robots"):
     """Parameters of the strategy layer (§5; defaults from §7.2), for controller = "learning"."""
     skill: SkillConfig = param(factory=SkillConfig)
     """Parameters of the skill layer (§6; defaults from §7.3), for skills = "learned"."""
+    unseen_target: str = param("unavailable", choices=("unavailable", "record"))
+    """Learning controller with hand-made skills: whether it may choose to approach a base it
+    has never perceived. "unavailable" (ours): not while it knows another base; such an
+    approach can only circle looking and give up (`why = "blind"`), a failed precondition of
+    the skill, not a test of it from that state (cf. "⊥" of Valid_j, §9.2), and with the base
+    memory its recorded failure went stale once the base was found (swarm/robot/learning.py).
+    "record": every skill may be chosen at any time, and every blind failure is experience
+    (§5 as printed)."""
     imitation: bool = param(False)
     """Whether the robot watches the others and imports what it understands of their rewarded
     behaviour into its strategy (§8), for controller = "learning"."""

@@ -13,6 +13,17 @@ from the new observation. Choice where the thesis is silent: a skill is not inte
 the sample-frequency triggers of §5.6, because the skills end by themselves (success, abort or
 time limit) and their end is the natural sample point.
 
+A hand-made "approach base X" needs X in the perception (seen now, or remembered with
+`sensor.memory`); before the robot has ever perceived X it can only circle looking and give up
+("blind"). Choice where the thesis is silent (`unseen_target = "unavailable"`, ours): such an
+approach is not offered to the strategy (`Strategy.act`'s `available`) while another base is
+known. Traced in a replay of `ch8_three_bases`, alone, seed 1: a robot's holding regions kept
+the one "approach black" that had failed blind before it ever saw black (f = 1, n = 1), valued
+below the cheap bases long after black was remembered, until P_f happened to explore it;
+dropping the blind interactions instead left the action untried, and the "elsewhere" prior
+(`strategy.untried_q`) then made it greedy: one robot circled blind 114 times in 3,000 s.
+`unseen_target = "record"` keeps every skill available and every blind failure (§5 as printed).
+
 With `skills = "learned"` the action set is the skill layer's (§6, `swarm.robot.learned`): the
 robot starts in exploration mode, where the skill layer babbles and the strategy waits (§6.1);
 each skill it notifies becomes one more action (`Strategy.add_actions`); the strategy takes
@@ -97,6 +108,9 @@ class LearningController:
         self._last_t: float | None = None
         self._state = "start"
         self._ended = None
+        self._seen_bases: set[str] = set()
+        """Every base this robot has perceived (for `unseen_target`; not kept in checkpoints, as
+        the base memory is not: a restarted robot looks again)."""
         self.on_interaction: Callable[[dict], None] | None = None
         """Called after each recorded interaction with what the strategy saw and chose (for
         `swarm debug`; None in a normal run)."""
@@ -185,6 +199,7 @@ class LearningController:
             self._next_phase()
         if self.learned is not None:
             self.learned.perceive(p)
+        self._seen_bases.update(b.id for b in p.bases)
         if self.phase == "skills":
             if self.learned.exploring:
                 return self._explore(p)
@@ -203,7 +218,7 @@ class LearningController:
         a = motivation.active
         if self._action is None:
             strategy.observe(self.observation(p))
-            self._start(strategy.act(self.observation(p), self.rng), p)
+            self._start(strategy.act(self.observation(p), self.rng, self._available()), p)
         else:
             self._r += motivation.r[a]
             self._rho_integral += motivation.rho[a] * dt
@@ -226,7 +241,7 @@ class LearningController:
             s0 = strategy.region(o0)
             s1 = strategy.observe(o, (r, rho), d, result.status == "failure", action=done,
                                   rng=self.rng)
-            self._start(strategy.act(o, self.rng), p)
+            self._start(strategy.act(o, self.rng, self._available()), p)
             if self.on_interaction is not None:
                 self.on_interaction({
                     "t": p.t, "o": o0.tolist(), "s": s0, "a": done, "d": d, "r": r, "rho": rho,
@@ -287,6 +302,18 @@ class LearningController:
         self._action = None
         self._ended = None
         self._last_t = None
+
+    def _available(self) -> np.ndarray | None:
+        """The skills the strategy may choose now (`unseen_target`, config.py): None = all; with
+        "unavailable" not the approaches to bases never perceived, unless no base is known at
+        all (then a blind approach is the only search for one)."""
+        if self.robot.unseen_target != "unavailable":
+            return None
+        bases = [getattr(k, "base_id", None) for k in self.skills]
+        known = [b is None or b in self._seen_bases for b in bases]
+        if all(known) or not any(b is not None and b in self._seen_bases for b in bases):
+            return None
+        return np.array(known)
 
     def _sample_due(self, p: Perception) -> bool:
         """A §5.6 trigger since the action started: the observation moved more than theta_o

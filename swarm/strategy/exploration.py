@@ -61,3 +61,13 @@ def choose_action(greedy: int, failure_rate: float, epsilon: float, n_actions: i
         return int(greedy), False
     other = int(rng.integers(n_actions - 1))
     return (other + 1 if other >= greedy else other), True
+
+
+def choose_among(greedy: int, failure_rate: float, epsilon: float, candidates: np.ndarray,
+                 rng: np.random.Generator) -> tuple[int, bool]:
+    """`choose_action` over the available actions `candidates` (ascending, `greedy` among them):
+    P_f(a*|s) for the greedy one, the rest uniform among the other candidates."""
+    if len(candidates) == 1 or rng.random() < greedy_probability(failure_rate, epsilon):
+        return int(greedy), False
+    others = candidates[candidates != greedy]
+    return int(others[rng.integers(len(others))]), True

@@ -38,7 +38,7 @@ import numpy as np
 from swarm.strategy.config import StrategyConfig, StrategyError
 from swarm.strategy.connected import outcome_classes, split_groups, supported_groups
 from swarm.strategy.experience import Experience
-from swarm.strategy.exploration import choose_action, decayed_epsilon, greedy_probability
+from swarm.strategy.exploration import choose_action, choose_among, decayed_epsilon, greedy_probability
 from swarm.strategy.failure_heuristic import FailureHeuristic
 from swarm.strategy.heuristics import Heuristic, Merge, Proposal, Split, make_heuristics
 from swarm.strategy.model import RegionModel
@@ -210,25 +210,44 @@ class Strategy:
         s = self.region(observation)
         return self.config.initial_q if s is None else self.model.sweeping.value(s)
 
-    def act(self, observation: np.ndarray, rng: np.random.Generator) -> int:
+    def act(self, observation: np.ndarray, rng: np.random.Generator,
+            available: np.ndarray | None = None) -> int:
         """The action to execute at o: pi(xi(o)) or, with P_f of Fig. 5.4, another one (§5.7).
 
-        Ties in pi (Eq. 5.16) are broken at random with `rng`. A strategy made before its skills
-        (n_actions = 0, §6.1.1's exploration) has nothing to choose yet: StrategyError."""
+        Ties in pi (Eq. 5.16) are broken at random with `rng`. `available` (a boolean per
+        action, None = all) restricts the choice, greedy and exploratory, to the actions the
+        robot can start now; Q and V are not restricted (the values are those of the task, which
+        the robot will face once it can). A strategy made before its skills (n_actions = 0,
+        §6.1.1's exploration) has nothing to choose yet: StrategyError."""
         if self.n_actions == 0:
             raise StrategyError("no actions yet: the skill layer has announced no skill")
+        cand = None
+        if available is not None:
+            mask = np.asarray(available, dtype=bool).reshape(-1)
+            if mask.shape != (self.n_actions,) or not mask.any():
+                raise StrategyError(f"available must be {self.n_actions} flags, one of them true")
+            cand = None if mask.all() else np.flatnonzero(mask)
         s = self.region(observation)
         self._acts += 1
         if s is None:
             self._explore_p = 1.0
             self._explored += 1
-            return int(rng.integers(self.n_actions))
-        ties = self.model.sweeping.greedy_set(s)
+            return int(rng.integers(self.n_actions) if cand is None
+                       else cand[rng.integers(len(cand))])
+        if cand is None:
+            ties = self.model.sweeping.greedy_set(s)
+        else:
+            q = self.model.sweeping.q_values(s)[cand]
+            ties = cand[q >= q.max() - self.config.tie_tolerance]
         greedy = int(ties[0] if len(ties) == 1 else ties[rng.integers(len(ties))])
         f = self.model.smdp.failure_rate(s, greedy)
         eps = decayed_epsilon(self.config.epsilon, self.model.smdp.n_s(s), self.config.epsilon_visits)
-        self._explore_p = 1.0 - greedy_probability(f, eps) if self.n_actions > 1 else 0.0
-        action, explored = choose_action(greedy, f, eps, self.n_actions, rng)
+        n_choices = self.n_actions if cand is None else len(cand)
+        self._explore_p = 1.0 - greedy_probability(f, eps) if n_choices > 1 else 0.0
+        if cand is None:
+            action, explored = choose_action(greedy, f, eps, self.n_actions, rng)
+        else:
+            action, explored = choose_among(greedy, f, eps, cand, rng)
         self._explored += explored
         return action
 

@@ -107,3 +107,26 @@ def test_the_random_chooser_and_an_exploration_phase_do_not_shift_the_strategys_
         c = LearningController(sc, sc.robots[0], np.random.default_rng(7))
         draws.append(c.rng.integers(1 << 30, size=4).tolist())
     assert draws[0] == draws[1] == draws[2]
+
+
+def test_a_base_never_perceived_is_not_offered_while_another_is_known():
+    """`unseen_target = "unavailable"`: approaching black cannot be chosen before black was
+    ever perceived (it could only circle blind), and can once it was; "record" offers it."""
+    def chosen(unseen: str, see_black_at: int | None) -> tuple[set[str], set[str]]:
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "unseen_target": unseen}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+        m = build(sc.motivation, {"red": 20.0, "black": 10000.0})
+        before, after = set(), set()
+        for k in range(2000):
+            p = perc(k)
+            if see_black_at is None or k < see_black_at:
+                p = Perception(p.tick, p.t, p.self_state, objects=p.objects, bases=p.bases[:1])
+            c.step(p, m.perceive(p, "r1"))
+            (before if see_black_at is None or k < see_black_at else after).add(c.state())
+        return before, after
+
+    before, after = chosen("unavailable", 1000)
+    assert "approach_black" not in before and {"approach_red", "approach_object"} <= before
+    assert "approach_black" in after
+    assert "approach_black" in chosen("record", None)[0]

@@ -123,6 +123,28 @@ def test_exploration_follows_the_failure_rate():
     assert s.status()["exploration_rate"] == pytest.approx(0.9)
 
 
+def test_only_available_actions_are_chosen_greedy_or_exploring():
+    rng = np.random.default_rng(0)
+    s = Strategy(1, 4, StrategyConfig(heuristics=(), epsilon=0.2, epsilon_visits=None))
+    s.observe(np.array([0.0]))
+    for _ in range(20):  # action 3 is the best by far, action 1 the next
+        s.observe(np.array([0.0]), (100.0, 0.0), 1.0, False, 3, rng)
+        s.observe(np.array([0.0]), (10.0, 0.0), 1.0, False, 1, rng)
+    o = np.array([0.0])
+    allowed = np.array([True, True, True, False])
+    picks = np.array([s.act(o, rng, allowed) for _ in range(3000)])
+    assert not np.any(picks == 3)
+    assert np.mean(picks == 1) == pytest.approx(0.8, abs=0.03)  # the best available is greedy
+    assert np.mean(picks == 0) == pytest.approx(0.1, abs=0.02)  # the rest share epsilon
+    assert [s.act(o, rng, np.array([False, False, True, False])) for _ in range(20)] == [2] * 20
+    # all available is the unrestricted choice, draw for draw
+    a, b = np.random.default_rng(5), np.random.default_rng(5)
+    assert ([s.act(o, a) for _ in range(200)]
+            == [s.act(o, b, np.ones(4, dtype=bool)) for _ in range(200)])
+    with pytest.raises(StrategyError, match="available"):
+        s.act(o, rng, np.zeros(4, dtype=bool))
+
+
 def test_bad_input_is_a_strategy_error():
     s = Strategy(2, 3)
     with pytest.raises(StrategyError, match="no episode"):
