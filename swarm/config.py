@@ -180,6 +180,9 @@ class RobotConfig(Params, key="robots"):
     """Start (x, y) in metres; a random free place when absent."""
     yaw: float | None = param(None)
     """Start heading in degrees; random when absent."""
+    region: tuple[tuple[float, float], tuple[float, float]] | None = param(None)
+    """Corners ((x0, y0), (x1, y1)) of the area where a robot without `position` starts at a
+    random free place; the whole arena when absent."""
     count: int = param(1, lo=1, hi=1000)
     """Number of robots in this group."""
     controller: str = param("scripted", choices=("scripted", "learning", "observer", "explorer"))
@@ -382,14 +385,16 @@ def _check(sc: Scenario) -> None:
         if not all(0.0 <= c <= 1.0 for c in b.colour):
             raise ConfigError(f"world.bases.{b.id}.colour: {b.colour!r} is out of range; "
                               "give three values in [0, 1]")
-    for i, o in enumerate(sc.world.objects):
-        if o.region is not None:
-            (x0, y0), (x1, y1) = o.region
+    regions = [(f"world.objects[{i}].region", o.region) for i, o in enumerate(sc.world.objects)]
+    regions += [(f"robots.{r.id}.region", r.region) for r in sc.robots]
+    for where, region in regions:
+        if region is not None:
+            (x0, y0), (x1, y1) = region
             if not (x0 < x1 and y0 < y1):
-                raise ConfigError(f"world.objects[{i}].region: {o.region!r} needs x0 < x1 and "
-                                  "y0 < y1")
+                raise ConfigError(f"{where}: {region!r} needs x0 < x1 and y0 < y1")
             if x0 < -sx / 2 or x1 > sx / 2 or y0 < -sy / 2 or y1 > sy / 2:
-                raise ConfigError(f"world.objects[{i}].region: {o.region!r} is outside the arena")
+                raise ConfigError(f"{where}: {region!r} is outside the arena")
+    for i, o in enumerate(sc.world.objects):
         if o.position is not None and (abs(o.position[0]) >= sx / 2 - o.width / 2
                                        or abs(o.position[1]) >= sy / 2 - o.width / 2):
             raise ConfigError(f"world.objects[{i}].position: {o.position!r} is outside the arena")

@@ -56,6 +56,10 @@ def test_defaults_follow_thesis():
     ({"robots": [{"id": "r1", "target_base": "pink"}]}, "target_base: 'pink' is not allowed"),
     ({"robots": [{"id": "r1"}], "world": {"bases": [{"id": "b", "position": [9.0, 0.0]}]}},
      "outside the arena"),
+    ({"robots": [{"id": "r1", "region": [[-1.0, 2.0], [1.0, 9.0]]}]},
+     "robots.r1.region: ((-1.0, 2.0), (1.0, 9.0)) is outside the arena"),
+    ({"robots": [{"id": "r1", "region": [[1.0, 2.0], [-1.0, 3.0]]}]},
+     "robots.r1.region: ((1.0, 2.0), (-1.0, 3.0)) needs x0 < x1"),
     ({"robots": [{"id": "r1"}], "world": {"bases": [{"position": [0.0, 0.0]}]}},
      "missing required key world.bases[0].id"),
 ])

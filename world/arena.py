@@ -265,7 +265,7 @@ def initial_places(scenario: Scenario, rng: np.random.Generator,
     for r, f in zip(scenario.robots, foot):
         if r.position is None:
             x, y = free_place(rng, w.arena.size, f, np.array(occupied), base_discs,
-                              avoid_bases=False, what=f"robot {r.id!r}")
+                              avoid_bases=False, what=f"robot {r.id!r}", region=r.region)
             occupied.append((x, y, f))
         else:
             x, y = r.position

@@ -76,6 +76,14 @@ def test_initial_places_use_the_object_region():
     assert all(-2.0 <= x <= 2.0 and -3.0 <= y <= -1.0 for x, y, _ in objects)
 
 
+def test_robots_start_in_their_region():
+    sc = from_dict({"robots": [{"id": "r", "count": 6, "region": [[-2.0, -2.5], [2.0, -0.5]]},
+                               {"id": "q", "position": [0.0, 2.0]}]})
+    for seed in range(5):
+        robots, _ = initial_places(sc, np.random.default_rng(seed), np.zeros((0, 3)))
+        assert all(-2.0 <= x <= 2.0 and -2.5 <= y <= -0.5 for x, y, _ in robots[:6])
+
+
 @pytest.mark.parametrize("configured", [None, 0.0, 0.8])
 def test_random_objects_leave_a_robot_room_at_the_walls(configured):
     # an object 5 cm from a wall cannot be taken with a gripper (it ended ch7 runs at 13 pushes):
