@@ -46,8 +46,10 @@ class Step:
     """The robot's status, when one is due."""
     checkpoint: bool = False
     """Whether its knowledge is due to be saved (after this step)."""
-    recognition: Recognition | None = None
-    """Its imitator's recognition made in this step, if any (for the view)."""
+    recognitions: tuple[Recognition, ...] = ()
+    """Its imitator's recognitions made in this step, oldest first (for the view): an imitator
+    can understand two traces in one step (demo.toml, seed 1: four of six robots did, r4's
+    trace of 149.5-179.4 s being one of them; only the newer was handed on before)."""
 
 
 class Robot:
@@ -96,20 +98,28 @@ class Robot:
         due = p.t >= self._next_ckpt
         if due:
             self._next_ckpt = next_time(p.t, self.cfg.checkpoint_period, self.phase)
-        return Step(cmd, status, due, self.new_recognition())
+        return Step(cmd, status, due, self.new_recognitions())
 
-    def new_recognition(self) -> Recognition | None:
-        """The imitator's newest recognition if it was made since the last call, else None."""
+    def new_recognitions(self) -> tuple[Recognition, ...]:
+        """The imitator's recognitions made since the last call, oldest first."""
         imitator = getattr(self.controller, "imitator", None)
         log = getattr(imitator, "log", None)
         if not log or log[-1] is self._last_recognition:
-            return None
-        e = self._last_recognition = log[-1]
-        segments = tuple((float(a), float(b), lab or "") for a, b, lab in e["timeline"])
-        return Recognition(robot=self.id, t=float(self.last_perception.t),
-                           demonstrator=str(e["demonstrator"]), t_start=float(e["t_start"]),
-                           t_end=float(e["t_end"]), timeline=segments[-MAX_SEGMENTS:],
-                           imported=int(e["imported"]))
+            return ()
+        new = []
+        for e in reversed(log):
+            if e is self._last_recognition:
+                break
+            new.append(e)
+        self._last_recognition = log[-1]
+        t = float(self.last_perception.t)
+        return tuple(
+            Recognition(robot=self.id, t=t, demonstrator=str(e["demonstrator"]),
+                        t_start=float(e["t_start"]), t_end=float(e["t_end"]),
+                        timeline=tuple((float(a), float(b), lab or "")
+                                       for a, b, lab in e["timeline"])[-MAX_SEGMENTS:],
+                        imported=int(e["imported"]))
+            for e in reversed(new))
 
     def status(self) -> RobotStatus:
         """Its status after the last step."""

@@ -93,8 +93,8 @@ class RobotProcess:
             self.save_checkpoint()
         if step.status is not None:
             self._status.put(step.status)
-        if step.recognition is not None:
-            self._recognition.put(step.recognition)
+        for recognition in step.recognitions:
+            self._recognition.put(recognition)
 
     def run(self, stop: threading.Event) -> None:
         """Serve perceptions until `stop` is set."""

@@ -82,7 +82,7 @@ def test_status_and_checkpoints_fall_on_each_robots_phase_of_the_grid():
 
 
 def test_each_recognition_the_imitator_makes_comes_out_of_one_step():
-    """Robot.step hands on the imitator's newest recognition once (the robot process publishes
+    """Robot.step hands on each of the imitator's recognitions once (the robot process publishes
     it on robot/<id>/recognition for the view), as its log has it."""
     sc = cfgmod.load(CONFIGS / "demo.toml")
     got: dict[str, list] = {}
@@ -92,8 +92,7 @@ def test_each_recognition_the_imitator_makes_comes_out_of_one_step():
 
         def recording_step(p):
             out = step(p)
-            if out.recognition is not None:
-                got.setdefault(robot.id, []).append(out.recognition)
+            got.setdefault(robot.id, []).extend(out.recognitions)
             return out
         robot.step = recording_step
 

@@ -61,7 +61,8 @@ def test_in_the_world_a_remembered_base_drifts_as_odometry_does():
     from swarm.fleet.bench import scale_scenario
     from swarm.fleet.inproc import Lockstep
 
-    sc = scale_scenario(cfgmod.load("configs/ctf3.toml"), 1)
+    # started anywhere (the measurement above; ctf3's robots now start in the lower field)
+    sc = scale_scenario(cfgmod.load("configs/ctf3.toml"), 1, region=None)
     loop = Lockstep(sc, seed=3)
     (rid, robot), = loop.robots.items()
     assert robot.memory is not None
