@@ -31,7 +31,7 @@ from swarm.imitation.recognize import (
     recognize,
     timeline,
 )
-from swarm.imitation.transform import demonstrator_view, held_object, within_sensor
+from swarm.imitation.transform import demonstrator_view, held_object
 from swarm.imitation.votes import votes
 from swarm.imitation.window import Frame, Range, Window
 from swarm.protocol import Perception, SeenObject, SeenRobot, SelfState
@@ -190,7 +190,7 @@ class Imitator:
         the base's 10,000 in 0.3-0.9 s (14 such imports in 5,000 s of ch8_three_bases seed 1,
         and Q values up to 65,000 in the regions they fed)."""
         b = self.body
-        v = within_sensor(demonstrator_view(p, d, self.robot_id), b.sensor_range, b.fov_deg)
+        v = demonstrator_view(p, d, self.robot_id, sensor_range=b.sensor_range, fov_deg=b.fov_deg)
         held = held_object(v, b.front, b.depth, b.half_span)
         objects = v.objects
         if self.config.held == "gripper":

@@ -94,52 +94,68 @@ def _wrap(a: float) -> float:
 
 
 def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str = "",
-                      imitator_led: float = 0.0, self_state: SelfState | None = None) -> Perception:
+                      imitator_led: float = 0.0, self_state: SelfState | None = None,
+                      sensor_range: float | None = None, fov_deg: float = 360.0) -> Perception:
     """I^D of Eq. 8.7: the imitator's raw perception `p` as the demonstrator would have had it.
 
     Objects, bases and the other robots move into D's frame; D's own entry is replaced by the
     imitator (id `imitator_id`, pose as seen from D, LED `imitator_led`). What I did not perceive
     is absent from D's view too. `self_state` is D's body state as far as the caller could infer it
     (default: standing, gripper open, holding nothing). All positions of one perception go through
-    one vectorised transform."""
+    one vectorised transform. With `sensor_range`, the view is `within_sensor(view, sensor_range,
+    fov_deg)`, the same items by the same test, built without the ones cut (the imitator derives
+    every frame a recognition reads this way)."""
     d = demonstrator
     others = [r for r in p.robots if r.id != d.id]
     n_o, n_b = len(p.objects), len(p.bases)
-    pts = np.zeros((n_o + n_b + len(others) + 1, 3))
-    for i, o in enumerate(p.objects):
-        pts[i] = (o.x, o.y, o.z)
-    for i, b in enumerate(p.bases):
-        pts[n_o + i, :2] = (b.x, b.y)
-    for i, r in enumerate(others):
-        pts[n_o + n_b + i] = (r.x, r.y, r.z)
-    # the last row stays (0, 0, 0): the imitator itself. A perceived robot has yaw only
+    pts = [*((o.x, o.y, o.z) for o in p.objects), *((b.x, b.y, 0.0) for b in p.bases),
+           *((r.x, r.y, r.z) for r in others), (0.0, 0.0, 0.0)]
+    # the last row is (0, 0, 0): the imitator itself. A perceived robot has yaw only
     # (alpha = beta = 0), so R_x = R_y = E and Eq. 8.6 is the 2-D rotation plus a shift in z:
-    # exact, whatever D's height
-    q = np.column_stack([coplanar(pts[:, :2], (d.x, d.y), d.yaw), pts[:, 2] - d.z])
-    rows = q.tolist()
+    # exact, whatever D's height. `coplanar`'s products and sums, in plain floats: the same
+    # IEEE operations in the same order, bit for bit (a test), without numpy's cost on ~20 points
+    c, s = math.cos(d.yaw), math.sin(d.yaw)
+    rows = [(c * (x - d.x) + s * (y - d.y), -s * (x - d.x) + c * (y - d.y), z - d.z)
+            for x, y, z in pts]
+    if sensor_range is None:
+        keep = [True] * len(rows)
+    else:
+        seen = _sensor_test(sensor_range, fov_deg)
+        keep = [seen(x, y, True) for x, y, _ in rows[:n_o]]
+        keep += [seen(x, y, False) for x, y, _ in rows[n_o:n_o + n_b]]
+        keep += [seen(x, y, True) for x, y, _ in rows[n_o + n_b:]]
     objects = tuple(SeenObject(o.id, o.shape, o.width, o.height, o.mass, o.friction, x, y, z,
                                _wrap(o.yaw - d.yaw))
-                    for o, (x, y, z) in zip(p.objects, rows[:n_o]))
-    bases = tuple(SeenBase(b.id, x, y, b.radius) for b, (x, y, _) in zip(p.bases, rows[n_o:n_o + n_b]))
+                    for o, (x, y, z), k in zip(p.objects, rows[:n_o], keep) if k)
+    bases = tuple(SeenBase(b.id, x, y, b.radius)
+                  for b, (x, y, _), k in zip(p.bases, rows[n_o:n_o + n_b], keep[n_o:]) if k)
     robots = [SeenRobot(r.id, x, y, z, _wrap(r.yaw - d.yaw), r.led)
-              for r, (x, y, z) in zip(others, rows[n_o + n_b:-1])]
+              for r, (x, y, z), k in zip(others, rows[n_o + n_b:-1], keep[n_o + n_b:]) if k]
     me = rows[-1]
-    robots.append(SeenRobot(imitator_id, me[0], me[1], me[2], _wrap(-d.yaw), imitator_led))
+    if keep[-1]:
+        robots.append(SeenRobot(imitator_id, me[0], me[1], me[2], _wrap(-d.yaw), imitator_led))
     state = self_state or SelfState(v=0.0, w=0.0, gripper="open", lifted=False, bumper=False)
     return Perception(tick=p.tick, t=p.t, self_state=state, objects=objects, bases=bases,
                       robots=tuple(robots), events=())
 
 
-def within_sensor(view: Perception, sensor_range: float, fov_deg: float) -> Perception:
-    """D's view cut to what D could perceive, judged by the imitator's own sensor: objects and
-    robots within `sensor_range` and the field of view; bases within range (as the world shows
-    them)."""
+def _sensor_test(sensor_range: float, fov_deg: float):
+    """seen(x, y, fov): whether a point of D's view is within range (and, with `fov`, the field
+    of view): the test of `within_sensor`."""
     half = math.radians(fov_deg) / 2
 
     def seen(x: float, y: float, fov: bool) -> bool:
         in_fov = not fov or fov_deg >= 360 or abs(math.atan2(y, x)) <= half
         return in_fov and math.hypot(x, y) <= sensor_range
 
+    return seen
+
+
+def within_sensor(view: Perception, sensor_range: float, fov_deg: float) -> Perception:
+    """D's view cut to what D could perceive, judged by the imitator's own sensor: objects and
+    robots within `sensor_range` and the field of view; bases within range (as the world shows
+    them)."""
+    seen = _sensor_test(sensor_range, fov_deg)
     return Perception(view.tick, view.t, view.self_state,
                       tuple(o for o in view.objects if seen(o.x, o.y, True)),
                       tuple(b for b in view.bases if seen(b.x, b.y, False)),

@@ -264,6 +264,17 @@ class Experience:
         """Episodes still (partly) held, oldest first."""
         return [Episode(e, s, f, last) for e, (s, f, last) in self._episodes.items() if last >= f]
 
+    @property
+    def n_episodes(self) -> int:
+        """len(episodes()) without building them (a robot's status asks every second). Only the
+        open episode can be held empty: a closed one is deleted when it empties (`close_episode`,
+        `drop_oldest`)."""
+        n = len(self._episodes)
+        if self._open is not None:
+            _, first, last = self._episodes[self._open]
+            n -= last < first
+        return n
+
     # -- checkpoint ---------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """Plain lists and numbers (no pickle)."""

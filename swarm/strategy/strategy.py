@@ -257,7 +257,7 @@ class Strategy:
         return {
             "regions": float(m.abstraction.n_regions),
             "experience": float(len(m.experience)),
-            "episodes": float(len(m.experience.episodes())),
+            "episodes": float(m.experience.n_episodes),
             "transitions": float(m.smdp.n_transitions),
             "exploration_rate": float(self._explore_p),
             "explored_fraction": self._explored / self._acts if self._acts else 0.0,

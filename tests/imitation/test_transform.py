@@ -111,3 +111,33 @@ def test_the_demonstrators_view_is_cut_to_what_it_could_see():
     short = within_sensor(v, sensor_range=0.5, fov_deg=360.0)
     assert short.objects == () and short.bases == ()
     assert within_sensor(v, 10.0, 360.0) == v
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_a_view_cut_as_it_is_built_is_the_view_cut_afterwards(seed):
+    """demonstrator_view(..., sensor_range, fov_deg) equals within_sensor(demonstrator_view(...)),
+    item for item and bit for bit, on random scenes (the imitator builds its frames this way)."""
+    from swarm.imitation.transform import within_sensor
+
+    rng = np.random.default_rng(seed)
+
+    def xy():
+        return float(rng.uniform(-6, 6)), float(rng.uniform(-6, 6))
+
+    objects = tuple(SeenObject(i, "box", 0.1, 0.1, 0.2, 0.5, *xy(), 0.05, float(rng.uniform(-3, 3)))
+                    for i in range(int(rng.integers(0, 15))))
+    bases = tuple(SeenBase(f"b{i}", *xy(), 0.5) for i in range(int(rng.integers(0, 5))))
+    robots = tuple(SeenRobot(f"r{i}", *xy(), 0.0, float(rng.uniform(-3, 3)), float(rng.uniform()))
+                   for i in range(2, int(rng.integers(3, 9))))
+    p = Perception(tick=5, t=0.5, self_state=SelfState(0.1, 0.0, "open", False, False),
+                   objects=objects, bases=bases, robots=robots, events=())
+    d = robots[0]
+    rng_, fov = float(rng.uniform(0.5, 8)), float(rng.choice([60.0, 180.0, 270.0, 360.0]))
+    cut = demonstrator_view(p, d, "r1", 0.3, sensor_range=rng_, fov_deg=fov)
+    full = demonstrator_view(p, d, "r1", 0.3)
+    assert cut == within_sensor(full, rng_, fov)
+    # the positions are Eq. 8.6's coplanar transform (the vectorised `coplanar`), bit for bit
+    items = [*full.objects, *full.bases, *full.robots]
+    src = [*p.objects, *p.bases, *(r for r in p.robots if r.id != d.id)]
+    want = coplanar(np.array([(o.x, o.y) for o in src] + [(0.0, 0.0)]).reshape(-1, 2), (d.x, d.y), d.yaw)
+    assert [(o.x, o.y) for o in items] == [tuple(r) for r in want.tolist()]

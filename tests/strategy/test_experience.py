@@ -86,3 +86,31 @@ def test_round_trip_through_plain_data():
     back = Experience.from_dict(exp.to_dict())
     assert back.to_dict() == exp.to_dict()
     assert back.episodes() == exp.episodes()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_n_episodes_counts_what_episodes_lists(seed):
+    """The status' episode count (kept without building the list) is len(episodes()) after any
+    mix of own steps, imports, empty episodes and horizon drops."""
+    rng = np.random.default_rng(seed)
+    exp = Experience(2, horizon=int(rng.integers(3, 12)), capacity=8)
+    for _ in range(300):
+        op = rng.integers(5)
+        if op == 0:
+            exp.begin_episode()
+        elif op == 1:
+            exp.close_episode()
+        elif op == 2:
+            m = int(rng.integers(0, 4))
+            exp.add_episode(rng.normal(size=(m + 1, 2)), [0] * m, [1.0] * m, [0.0] * m, [0.0] * m,
+                            [False] * m, source="b")
+        else:
+            ep = exp.open_episode
+            held = ep is not None and exp._episodes[ep][2] >= exp._episodes[ep][1]
+            if held:
+                exp.record(1, 1.0, 0.0, 0.0, False, rng.normal(size=2))
+            else:
+                exp.append(rng.normal(size=2))
+        while exp.over_horizon():
+            exp.drop_oldest()
+        assert exp.n_episodes == len(exp.episodes())
