@@ -105,6 +105,18 @@ class WorldConfig(Params, key="world"):
     """Lockstep: wall seconds the clock stands still for a lost robot with restart = "always"."""
     respawn: bool = param(True)
     """Whether a delivered object reappears at a random free place."""
+    deliveries: str = param("touched", choices=("touched", "carried"))
+    """Which objects entering a base count as delivered, and to whom. "touched" (default): every
+    one, credited to the robot holding it, else to the last robot that touched it (a push, as
+    in §7.3's task: push the object to the base). "carried": only an object a robot's gripper
+    holds as it enters (§8.6: objects "have to be transported" to the bases); one pushed in is
+    put back at a free place as a delivered one would be (event "respawned", detail pushed = 1,
+    no reward to anyone), or stays where it lies when `respawn` is off. Why: with "touched", in
+    ch8_three_bases (alone, 7 seeds of 20) 10 % of the deliveries were pushes: a robot driving
+    to a base empty-handed shoved a lying object in and its skill got the base's reward (147
+    times 10,000 at black), so that an empty-handed approach to black paid, and one push into
+    black during "approach yellow" kept a robot's holding region on yellow for 20 deliveries
+    (seed 2, robot r4: Q(yellow) 70 above Q(black) 56, black tried once there)."""
     object_wall_clearance: float | None = param(None, lo=0.0, hi=100.0)
     """Least distance (m) from a randomly placed object's centre (at the start or respawned) to
     each wall. None: the largest robot's footprint radius plus the placement margin, so that any

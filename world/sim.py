@@ -323,6 +323,7 @@ class Simulation:
         if not self._bases or not self._objects:
             return
         now = self._containing_base()
+        carried_only = self.scenario.world.deliveries == "carried"
         for j in rules.entries(self._in_base, now):
             b = int(now[j])
             robot = self._last_toucher[j]
@@ -330,6 +331,13 @@ class Simulation:
                            if g.held is not None and g.held.id == j), -1)
             if holder >= 0:
                 robot = holder
+            elif carried_only:  # pushed in: nobody delivered it (`world.deliveries`)
+                if self.scenario.world.respawn:
+                    x, y = self._respawn(int(j))
+                    now[j] = -1
+                    self._last_toucher[j] = -1
+                    event("respawned", -1, int(j), detail={"x": x, "y": y, "pushed": 1.0})
+                continue
             event("delivered", robot, int(j), self._bases[b].id,
                   {"value": float(self._base_value[b])})
             if holder >= 0:

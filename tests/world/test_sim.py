@@ -110,6 +110,27 @@ def test_without_respawn_an_object_is_delivered_once(make_sim, drive):
     assert math.hypot(sim.truth().objects[0].x - 1.5, sim.truth().objects[0].y) < 0.5
 
 
+def test_with_carried_deliveries_a_pushed_object_is_put_back_unrewarded(make_sim, drive):
+    # world.deliveries = "carried" (§8.6: objects are transported): the push of the first test
+    # delivers nothing, the object is put back at a free place; one carried in is delivered
+    sim = _pusher_scene(make_sim, deliveries="carried")
+    ev = drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0))})
+    assert [(e.kind, e.robot, e.object, e.detail.get("pushed")) for e in ev] == [
+        ("respawned", "", 0, 1.0)]
+    o = sim.truth().objects[0]
+    assert (o.x, o.y) == pytest.approx((ev[0].detail["x"], ev[0].detail["y"]), abs=0.01)
+    assert math.hypot(o.x - 1.5, o.y) > 0.5 and sim.perceptions()["b"].events == ()
+    sim = _pusher_scene(make_sim, deliveries="carried")
+    drive(sim, 1, {"b": Command(0, grip=True)})
+    ev = drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0), grip=True)})
+    assert [(e.kind, e.robot) for e in ev] == [("delivered", "b"), ("dropped", "b"),
+                                               ("respawned", "")]
+    # without respawn a pushed object stays in the base, delivered to nobody
+    sim = _pusher_scene(make_sim, deliveries="carried", respawn=False)
+    assert drive(sim, 80, {"b": Command(0, motor=(1.0, 0.0))}) == []
+    assert math.hypot(sim.truth().objects[0].x - 1.5, sim.truth().objects[0].y) < 0.5
+
+
 def test_frozen_robot_stays_put_and_ignores_commands(make_sim, drive):
     sim = make_sim([{"id": "a", "position": [0, 0], "yaw": 0.0}])
     drive(sim, 10, {"a": Command(0, motor=(1.0, 0.0))})
