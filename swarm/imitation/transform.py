@@ -25,6 +25,7 @@ Pure numpy: no clock, no I/O.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -101,10 +102,10 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
     Objects, bases and the other robots move into D's frame; D's own entry is replaced by the
     imitator (id `imitator_id`, pose as seen from D, LED `imitator_led`). What I did not perceive
     is absent from D's view too. `self_state` is D's body state as far as the caller could infer it
-    (default: standing, gripper open, holding nothing). All positions of one perception go through
-    one vectorised transform. With `sensor_range`, the view is `within_sensor(view, sensor_range,
-    fov_deg)`, the same items by the same test, built without the ones cut (the imitator derives
-    every frame a recognition reads this way)."""
+    (default: standing, gripper open, holding nothing). Every position goes through the same
+    coplanar transform (`coplanar`'s arithmetic, on plain floats). With `sensor_range`, the view
+    is `within_sensor(view, sensor_range, fov_deg)`, the same items by the same test, built
+    without the ones cut (the imitator derives every frame a recognition reads this way)."""
     d = demonstrator
     others = [r for r in p.robots if r.id != d.id]
     n_o, n_b = len(p.objects), len(p.bases)
@@ -139,7 +140,7 @@ def demonstrator_view(p: Perception, demonstrator: SeenRobot, imitator_id: str =
                       robots=tuple(robots), events=())
 
 
-def _sensor_test(sensor_range: float, fov_deg: float):
+def _sensor_test(sensor_range: float, fov_deg: float) -> Callable[[float, float, bool], bool]:
     """seen(x, y, fov): whether a point of D's view is within range (and, with `fov`, the field
     of view): the test of `within_sensor`."""
     half = math.radians(fov_deg) / 2
