@@ -18,13 +18,13 @@ app = typer.Typer(no_args_is_help=True, help="Measure the speed of the world and
 JsonOpt = Annotated[Path | None, typer.Option("--json", help="Write results here.")]
 
 
-def _counts(text: str) -> list[int]:
+def _counts(text: str, option: str = "--robots") -> list[int]:
     try:
         out = [int(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise SwarmError(f"--robots: {text!r} is not a comma-separated list of integers") from None
+        raise SwarmError(f"{option}: {text!r} is not a comma-separated list of integers") from None
     if not out or min(out) < 1:
-        raise SwarmError(f"--robots: {text!r}; give positive counts such as 1,10,20")
+        raise SwarmError(f"{option}: {text!r}; give positive counts such as 1,10,20")
     return out
 
 
@@ -132,6 +132,32 @@ def bench_soak(
     if json_file:
         console.print(f"wrote {json_file}")
     raise typer.Exit(0 if res["ok"] else 1)
+
+
+@app.command("echo")
+@user_errors
+def bench_echo(
+    processes: Annotated[str, typer.Option(help="Echo process counts, comma separated.")] = "10,20",
+    seconds: Annotated[float, typer.Option(help="Wall seconds per count.")] = 30.0,
+    period: Annotated[float, typer.Option(help="Seconds between ticks (the world's period).")] = 0.1,
+    payload: Annotated[int, typer.Option(help="Bytes put per process and tick (a perception's size).")]
+    = 1400,
+    json_file: JsonOpt = None,
+) -> None:
+    """The bus's floor under a realtime fleet: a router and N processes that answer each put at
+    once, driven as the world drives robots; latency from a tick's first put to each answer
+    (compare `swarm bench soak --robots N`)."""
+    counts = _counts(processes, "--processes")
+    from swarm.fleet.echo import bench_echo as run
+
+    rows = run(counts, seconds=seconds, period=period, payload_bytes=payload)
+    print_rows(rows, [("processes", "{processes}"), ("answers", "{answers}"), ("stale", "{stale}"),
+                      ("p50 ms", "{all_p50_ms:.2f}"), ("p90 ms", "{all_p90_ms:.2f}"),
+                      ("p99 ms", "{all_p99_ms:.2f}"), ("max ms", "{all_max_ms:.2f}"),
+                      ("last answer p50 ms", "{last_p50_ms:.2f}"),
+                      ("last answer p99 ms", "{last_p99_ms:.2f}")],
+               title=f"echo: {payload} bytes per process every {period:g} s, {seconds:g} s per count",
+               json_file=json_file)
 
 
 @app.command("experiment")

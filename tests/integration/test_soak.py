@@ -30,3 +30,25 @@ def test_a_short_soak_records_latency_and_memory_of_every_process(tmp_path):
         assert len(m["samples"]) >= 5 and m["baseline_mb"] > 10
         assert abs(m["growth_pct"]) < 200
     assert "control-loop latency" in r.stdout
+
+
+def test_echo_processes_answer_every_tick_through_a_real_router(tmp_path):
+    out = tmp_path / "echo.json"
+    r = swarm("bench", "echo", "--processes", "1,3", "--seconds", "2", "--json", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = json.loads(out.read_text())
+    assert [row["processes"] for row in rows] == [1, 3]
+    for row in rows:
+        # every tick's payload went to every process and came back (stale ones were late, not lost)
+        assert row["ticks"] == 20
+        assert row["answers"] + row["stale"] >= 0.9 * row["ticks"] * row["processes"]
+        assert row["complete_ticks"] >= 15
+        assert 0 < row["all_p50_ms"] <= row["all_p99_ms"] <= row["all_max_ms"] < 1000
+        assert row["all_p50_ms"] <= row["last_p50_ms"]
+
+
+def test_echo_rejects_a_bad_count_in_one_line():
+    r = swarm("bench", "echo", "--processes", "2,x")
+    assert r.returncode != 0
+    err = r.stderr.strip().splitlines()
+    assert err == ["error: --processes: '2,x' is not a comma-separated list of integers"]
