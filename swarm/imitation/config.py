@@ -48,6 +48,15 @@ class ImitationConfig(Params, key="imitator"):
     """The step of a rewarding change is often one no skill explains (a delivered object leaves
     the gripper and the view): a tail of at most this many not-understood steps at the end of
     the stretch is added to the last recognised interaction, so its reward is not lost (ours)."""
+    tail_at_goal: bool = param(True, choices=(False, True))
+    """True (ours): trailing not-understood steps in which the last recognised interaction's
+    skill stays at its optimum (within `vote_tolerance`, where Eq. 8.18 gives it no vote) count
+    as that interaction waiting for its outcome, beyond `tail_steps`. The hand-made "approach
+    the nearest object" creeps the last 3-4 s before its grasp with the object within 5 % of its
+    optimum: no skill votes there, the collection's reward came 3.4 s after the recognised
+    approach ended, and no collection was ever imported (ch8_three_bases, imitation, seed 1:
+    every one of 106 imports in 400 s a carry to a base, none an approach to an object). False:
+    only `tail_steps` (the earlier rule)."""
     calibration: str = param("drift", choices=("drift", "range"))
     """The scale of Eq. 8.29, mu_hat = mu^D x scale^I / scale^D: "range" is the thesis' running
     (max - min) of each robot's LED; "drift" (ours, default) the median rate of each robot's

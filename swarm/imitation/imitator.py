@@ -221,7 +221,8 @@ class Imitator:
         derived = [f.derived for f in frames]
         obs = np.array([o for o, _, _ in derived], dtype=float)
         times = np.array([f.t for f in frames], dtype=float)
-        step_votes = votes(progress_matrix(goals, [pc for _, pc, _ in derived]), self.config.vote_tolerance)
+        progress = progress_matrix(goals, [pc for _, pc, _ in derived])
+        step_votes = votes(progress, self.config.vote_tolerance)
         # a step in which "object" or "held" became another object is no progress of a skill bound
         # to it: when D delivers, the released object becomes its nearest one, 2 m -> 0.3 m in a
         # tick, and "approach object" would take the delivery's reward (measured in ctf3)
@@ -244,7 +245,7 @@ class Imitator:
                            self.config.min_trace_steps)
         if self.config.condense == "action":  # one interaction per skill run, as own ones
             traces = [merge_action_runs(tr) for tr in traces]
-        if traces and 0 < len(frames) - 1 - traces[-1][-1].end <= self.config.tail_steps:
+        if traces and 0 < self._tail(traces[-1][-1], progress, len(frames)) <= self.config.tail_steps:
             last = traces[-1][-1]
             p_end = observation_likelihood(view, obs[-1:], self.config.k)[0]
             traces[-1][-1] = replace(last, end=len(frames) - 1,
@@ -279,6 +280,17 @@ class Imitator:
             else:
                 self.counters.rejected += 1
         return out
+
+    def _tail(self, last, progress: np.ndarray, n: int) -> int:
+        """Not-understood steps after the last recognised interaction `last` that count against
+        `tail_steps`: all of them, or (`tail_at_goal`) all but those in which its skill is at
+        its optimum (Eq. 8.18's tolerance), D waiting for the outcome of what it did. 0 when
+        the interaction reaches the end of the stretch."""
+        tail = n - 1 - last.end
+        if tail <= 0 or not self.config.tail_at_goal:
+            return tail
+        at_goal = progress[last.end + 1:, last.action] >= 1.0 - self.config.vote_tolerance
+        return max(1, tail - int(np.count_nonzero(at_goal)))
 
     def to_dict(self) -> dict:
         """Plain data for the knowledge checkpoint: counters and the recognition log."""

@@ -244,3 +244,35 @@ def test_a_carry_through_two_regions_is_one_interaction_as_the_imitators_own(con
         assert (ep.actions, rewards) == ((1,), [40])
     else:
         assert (ep.actions, rewards) == ((1, 1), [0, 40])
+
+
+def _creep(k: int, n: int) -> tuple[Perception, SeenRobot]:
+    """D drives north along x = 3 towards the ball at (3, 2) (from 2 m to 0.7 m in 20 ticks),
+    then creeps the last 0.35 m in 15 ticks, the ball within 5 % of the approach's optimum, and
+    seizes it in the last tick, its LED showing the collection (10): the hand-made approach's
+    final crawl into the jaws, 3-4 s in ctf3, which no skill votes for (Eq. 8.18's tolerance)."""
+    y = 1.3 * min(k, 20) / 20 + 0.35 * max(0, min(k, n - 2) - 20) / (n - 22)
+    last = k == n - 1
+    led = -100.0 - 0.01 * k + (10.0 if last else 0.0)
+    d = SeenRobot("d", 3.0, y, 0.0, math.pi / 2, led, "holding" if last else "open")
+    ball = SeenObject(7, "cylinder", 0.12, 0.18, 1.0, 0.6, 3.0, 2.0, 0.09, 0.0)
+    p = Perception(k, 0.1 * k, SelfState(0, 0, "open", False, False), objects=(ball,),
+                   bases=(SeenBase("red", 3.0, -3.5, 0.6),), robots=(d,))
+    return p, d
+
+
+@pytest.mark.parametrize("tail_at_goal", [True, False])
+def test_the_crawl_at_the_goal_before_a_grasp_keeps_the_collection_with_the_approach(tail_at_goal):
+    """The steps in which "approach object" is within its tolerance of the optimum are no vote
+    (Eq. 8.18) and 15 of them exceed tail_steps (10): counted as the approach waiting for its
+    outcome (tail_at_goal), the collection's 10 is imported with it; otherwise it is lost, and
+    an imitator imports carries only (ch8_three_bases seed 1: 106 imports, no collection)."""
+    goals = [replace(GOALS[0], free_gripper=True), GOALS[1]]
+    imi, strategy = _imitator(tail_at_goal=tail_at_goal), _strategy()
+    imported = []
+    n = 37
+    for k in range(n):
+        p, _ = _creep(k, n)
+        imported += imi.step(p, -50.0 - 0.02 * k, lambda: view_of(strategy), goals)
+    rewarded = [ep.actions[i] for ep in imported for i, (r, _) in enumerate(ep.reward_splits) if r > 1]
+    assert rewarded == ([0] if tail_at_goal else [])
