@@ -52,10 +52,15 @@ class LearnedAction:
         self.name = owner.layer.actions[index].name
 
     def start(self, p: Perception) -> None:
+        self._empty_at_start = p.self_state.gripper != "holding"
         self.owner.layer.start(self.index, self.owner.percept, p.t)
 
     def step(self, p: Perception) -> SkillStep:
-        motor, status = self.owner.layer.execute(self.owner.percept, p.t)
+        percept = self.owner.percept
+        if (self.owner.robot.skill.held == "extreme" and self._empty_at_start
+                and p.self_state.gripper == "holding"):
+            percept = self.owner.held_percept(self.index)
+        motor, status = self.owner.layer.execute(percept, p.t)
         return SkillStep((float(motor[0]), float(motor[1])), self.owner.grip(p), status)
 
 
@@ -78,6 +83,18 @@ class LearnedSkills:
         self.percept = factored_perception(p, self.robot.skill.features)
         own = {f"self.{k}": float(getattr(p.self_state, k)) for k in self.robot.skill.own_motion}
         self.layer.perceive(self.percept, p.t, own)
+
+    def held_percept(self, index: int) -> dict[tuple[str, str], float]:
+        """I_a with the objects action `index` is bound to at the optimum of their features, as
+        an object in the jaws is (`skill.held = "extreme"`): the value of smallest |v| in the
+        range seen, the range's near end or 0 (the goal of "decrease", Eq. 7.5)."""
+        action = self.layer.actions[index]
+        out = dict(self.percept)
+        for obj in dict.fromkeys(action.objects):
+            for feature in self.layer.extremes.features_of(obj):
+                lo, hi = self.layer.extremes.range(feature, obj)
+                out[(obj, feature)] = 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
+        return out
 
     def explore(self, p: Perception, rng: np.random.Generator) -> SkillStep:
         """One exploration tick (§6.1.1)."""
@@ -102,7 +119,8 @@ class LearnedSkills:
         out = []
         for a in self.layer.actions:
             try:
-                c_s, c_a = thresholds(a, self.layer.extremes, self.robot.skill.tolerance)
+                c_s, c_a = thresholds(a, self.layer.extremes, self.robot.skill.tolerance,
+                                      self.layer.relative)
             except SkillError:
                 c_s = c_a = float("nan")
             out.append(Goal(a, c_s, c_a, a.name))

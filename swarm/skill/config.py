@@ -50,6 +50,21 @@ class SkillConfig(Params, key="skill"):
     tolerance"; ours). Measured on ctf1, learned skills, seeds 1-8, 1,800 s: 0.05 lets "decrease
     distance to object" succeed ~0.4 m short of the jaws (22 deliveries in seeds 1-6); 0.02 and
     0.01 gave 33 and 34 there, 43 each over seeds 1-8."""
+    tolerance_of: str = param("range", choices=("range", "value"))
+    """What `tolerance` is a fraction of at the success end: "range" the feature's observed range
+    (the reading so far), "value" (ours) the extremal value itself where a "decrease" goal is an
+    extreme other than 0 (the distance to an object: lo = 0.275 m, C_s at 0.28 m), the range
+    elsewhere (angles, whose best value 0 lies inside theirs). Measured in ch7 (seeds 1, 3,
+    pushes 20-30, success "each"): with "range" the approach to the object succeeded at
+    0.35-0.40 m, none of 58 successes with the object between the jaws (they take it at 0.34 m),
+    and 40 of them 3-5 cm short; what followed were carries without an object."""
+    held: str = param("lost", choices=("lost", "extreme"))
+    """What an action bound to the object sees once its object is in the jaws (a held object is
+    no "nearest free object" of I_a): "lost" (so far) the features vanish and the run fails after
+    `lost_seconds`, so the grasp that an approach achieved is reported as a failure; "extreme"
+    (ours) the held object at the optimum of its features (the thesis' ball stays in view in its
+    passive gripper, as near as it comes): the grasp is the approach's success. Only for runs
+    started with the gripper empty; the models never learn from it."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance

@@ -355,6 +355,10 @@ class Extremes:
         """Whether any value of `feature` (of `obj`, if given) was seen."""
         return (feature if obj is None else (obj, feature)) in self._lo
 
+    def features_of(self, obj: str) -> tuple[str, ...]:
+        """The features of `obj` seen so far, in the order first seen."""
+        return tuple(k[1] for k in self._lo if isinstance(k, tuple) and k[0] == obj)
+
     def range(self, feature: str, obj: str | None = None) -> tuple[float, float]:
         """(lo, hi) of `feature` (of `obj`, if given); SkillError if it was never seen."""
         key = feature if obj is None else (obj, feature)
@@ -380,8 +384,11 @@ class Extremes:
         return out
 
 
-def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float) -> tuple[float, float]:
-    """(success, abort) contribution of one error function for its feature's range [lo, hi]."""
+def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float,
+                   relative: bool = False) -> tuple[float, float]:
+    """(success, abort) contribution of one error function for its feature's range [lo, hi];
+    `relative`: a "decrease" towards an extreme that is not 0 succeeds within tolerance x that
+    value (see `thresholds`)."""
     t = tolerance * (hi - lo)
     if e.control == "keep":
         # The best value v_i - delta depends on the reference; 0 error is reachable, the largest
@@ -390,21 +397,22 @@ def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float) -> 
     near = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))  # smallest |v| in the range
     far = max(abs(lo), abs(hi))  # largest |v|, at an end of the range
     if e.control == "decrease":
-        return near + t, far - t
+        return near + (tolerance * near if relative and near > 0.0 else t), far - t
     return 1.0 / (far - t), 1.0 / max(near + t, INCREASE_FLOOR)  # increase
 
 
 def success_levels(skill: Skill | BoundSkill, extremes: Extremes,
-                   tolerance: float) -> tuple[float, ...]:
+                   tolerance: float, relative: bool = False) -> tuple[float, ...]:
     """Each error function's success contribution to C_s (see `thresholds`): with
     `skill.success = "each"` a skill succeeds when every error is at or below its own level."""
     s = skill.skill if isinstance(skill, BoundSkill) else skill
     objs = skill.objects if isinstance(skill, BoundSkill) else (None,) * len(s.errors)
-    return tuple(_contributions(e, *extremes.range(e.feature, obj), tolerance)[0]
+    return tuple(_contributions(e, *extremes.range(e.feature, obj), tolerance, relative)[0]
                  for e, obj in zip(s.errors, objs))
 
 
-def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float) -> tuple[float, float]:
+def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float,
+               relative: bool = False) -> tuple[float, float]:
     """(C_s, C_a) of the progress function (Eq. 6.5) from the extremes of the skill's features.
 
     Our reading of "the values of W calculated from the error functions with extremal values for
@@ -415,8 +423,12 @@ def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float) 
     function there. The lowest errors summed are C_s, the highest summed C_a. So "decrease" on
     angle in [-pi, pi] gives C_s = t, C_a = pi - t; on distance in [0.15, 5] C_s = 0.15 + t,
     C_a = 5 - t. For "keep" the best value depends on the reference (v_i - delta), so its
-    contributions are C_s = t and C_a = (hi - lo) - t. SkillError if a feature was not seen,
-    its range is a point, or the tolerance is so large that C_s >= C_a.
+    contributions are C_s = t and C_a = (hi - lo) - t. With `relative` (`skill.tolerance_of =
+    "value"`, ours) a "decrease" whose best value is an end of the range other than 0 succeeds
+    within tolerance x that value instead ("extremal values ... increased by a small tolerance"
+    read as a share of the value): the distance to an object in [0.275, 5.7] m then succeeds at
+    0.28 m, not at 0.383 m, 4 cm outside the jaws (they take it at 0.34 m). SkillError if a
+    feature was not seen, its range is a point, or the tolerance is so large that C_s >= C_a.
     """
     if not (math.isfinite(tolerance) and 0.0 <= tolerance < 0.5):
         raise SkillError(f"tolerance must be in [0, 0.5), got {tolerance!r}")
@@ -428,7 +440,7 @@ def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float) 
         if not hi > lo:
             raise SkillError(f"feature {e.feature!r} only took the value {lo!r}; "
                              "explore further before calibrating")
-        good, bad = _contributions(e, lo, hi, tolerance)
+        good, bad = _contributions(e, lo, hi, tolerance, relative)
         c_s += good
         c_a += bad
     if not c_s < c_a:

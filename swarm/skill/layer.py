@@ -137,6 +137,8 @@ class SkillLayer:
 
     def __init__(self, config: SkillConfig | None = None, n_actuators: int = 2) -> None:
         self.config = c = config or SkillConfig()
+        self.relative = c.tolerance_of == "value"
+        """C_s from the extremal value itself at a non-zero "decrease" goal (`thresholds`)."""
         self.n_actuators = int(n_actuators)
         self.manager = SkillManager(ManagerParams.from_config(c))
         self.models = ModelManager(ModelParams.from_config(c))
@@ -270,10 +272,10 @@ class SkillLayer:
 
     def _run(self, action: BoundSkill, percept: Percept, t: float) -> _Run | None:
         try:
-            c_s, c_a = thresholds(action, self.extremes, self.config.tolerance)
+            c_s, c_a = thresholds(action, self.extremes, self.config.tolerance, self.relative)
         except ValueError:
             return None  # a feature's range is not known yet
-        levels = (success_levels(action, self.extremes, self.config.tolerance)
+        levels = (success_levels(action, self.extremes, self.config.tolerance, self.relative)
                   if self.config.success == "each" else None)
         if self.config.abort == "start" and all(k in percept for k in action.keys):
             ranges = [self.extremes.range(e.feature, o)

@@ -26,6 +26,7 @@ from swarm.skill.functions import (
     objects,
     progress,
     status,
+    success_levels,
     thresholds,
     triples,
 )
@@ -183,6 +184,23 @@ def test_thresholds_of_decrease_on_constructed_extremes():
     both = thresholds(BoundSkill(Skill((DEC_ANGLE, DEC_DIST)), ("o", "o")), ex, tol)
     assert both == pytest.approx((tol * 2 * math.pi + 0.15 + tol * 4.85,
                                   math.pi - tol * 2 * math.pi + 5.0 - tol * 4.85))
+
+
+def test_relative_tolerance_puts_the_success_level_at_the_extreme_not_a_share_of_the_range():
+    """tolerance_of = "value": the object's distance in [0.275, 5.685] m (ch7 seed 1) succeeds
+    at 0.2805 m, inside the jaws (0.34 m), not at 0.383 m; an angle, whose best value 0 lies
+    inside its range, keeps the range's share; the abort end is the same in both readings."""
+    ex = _extremes(angle=(-math.pi, math.pi), distance=(0.275, 5.685))
+    approach = BoundSkill(Skill((DEC_DIST,)), ("o",))
+    c_s, c_a = thresholds(approach, ex, 0.02)
+    assert c_s == pytest.approx(0.275 + 0.02 * 5.41)  # 0.383: 4 cm outside the jaws
+    c_s_rel, c_a_rel = thresholds(approach, ex, 0.02, relative=True)
+    assert c_s_rel == pytest.approx(0.275 * 1.02) and c_a_rel == c_a
+    turn = BoundSkill(Skill((DEC_ANGLE,)), ("o",))
+    assert thresholds(turn, ex, 0.02, relative=True) == thresholds(turn, ex, 0.02)
+    both = BoundSkill(Skill((DEC_ANGLE, DEC_DIST)), ("o", "o"))
+    assert success_levels(both, ex, 0.02, relative=True) == pytest.approx(
+        (0.02 * 2 * math.pi, 0.275 * 1.02))
 
 
 def test_a_bound_skill_is_calibrated_on_its_own_objects_ranges():
