@@ -57,7 +57,9 @@ class SkillConfig(Params, key="skill"):
     elsewhere (angles, whose best value 0 lies inside theirs). Measured in ch7 (seeds 1, 3,
     pushes 20-30, success "each"): with "range" the approach to the object succeeded at
     0.35-0.40 m, none of 58 successes with the object between the jaws (they take it at 0.34 m),
-    and 40 of them 3-5 cm short; what followed were carries without an object."""
+    and 40 of them 3-5 cm short; what followed were carries without an object. "value" cures
+    that but also puts the goal's distance (its nearest is not 0 either) within 2 % of its
+    nearest: seed 1's carries then failed, 83 actions and 193 s a push."""
     held: str = param("lost", choices=("lost", "extreme"))
     """What an action bound to the object sees once its object is in the jaws (a held object is
     no "nearest free object" of I_a): "lost" (so far) the features vanish and the run fails after
