@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import ctypes
+import gc
 import importlib
 import json
 import logging
@@ -240,14 +241,26 @@ def _fork(request: dict, sock: socket.socket) -> int:
     return int(raw)
 
 
+def load(preload: tuple[str, ...]) -> None:
+    """Import `preload`, then move every object to the permanent generation (`gc.freeze`): the
+    forked robots share these pages copy-on-write, and a child's first full collection walked
+    every inherited object and so copied the whole heap. Measured with `swarm bench soak
+    --robots 20` (realtime, 40 s): every robot answered one perception 200-665 ms late, one after
+    the other 13-16 s into the run (ticks 129-162), p99 25.9 ms; frozen, the largest latency is
+    35 ms (the first tick), p99 18.5 ms."""
+    for name in preload:
+        importlib.import_module(name)
+    gc.collect()
+    gc.freeze()
+
+
 def serve(fd: int, preload: tuple[str, ...] = PRELOAD) -> None:
     """Import `preload`, then fork a robot for each request on socket `fd` until it closes."""
     from swarm.fleet.spawn import die_with_parent
 
     die_with_parent()  # and it exits when the supervisor's end of the socket closes
     t0 = time.monotonic()
-    for name in preload:
-        importlib.import_module(name)
+    load(preload)
     print(f"fork server ready: {len(sys.modules)} modules imported in "
           f"{time.monotonic() - t0:.1f} s", flush=True)
     sock = socket.socket(fileno=fd)

@@ -68,3 +68,13 @@ def test_swarm_up_forks_its_robots_and_spawn_robots_does_not(tmp_path):
         if forked:
             text = zlog.read_text()
             assert all(f"--id {rid}" in text for rid in ("r1", "r4", "b1", "b2")), text
+
+
+def test_the_fork_server_freezes_what_it_imported_so_children_never_walk_it():
+    """gc.freeze after the imports: a forked robot's collections skip the inherited objects
+    (walking them copied the shared pages: 200-665-ms answers in a 20-robot soak)."""
+    code = ("import gc; from swarm.fleet.zygote import load; before = gc.get_freeze_count(); "
+            "load(('json',)); print(before, gc.get_freeze_count())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after = (int(x) for x in out.stdout.split())
+    assert before == 0 and after > 10_000
