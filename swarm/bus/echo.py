@@ -7,6 +7,9 @@ first put, as the world times the commands (world/process.py). An echo process d
 process does with a perception, minus the robot: a Zenoh callback hands the payload to the main
 thread through a queue (swarm/bus/node.py `subscribe_queue`), and the main thread puts it back.
 
+Both sides put with reliable, express (unbatched) publishers, the quickest Zenoh offers (a
+realtime fleet's lossy ones measured no different, README "Performance").
+
 So the latencies are what the bus, the processes' wake-ups and the 2 cores' scheduling cost
 before any robot computes anything: the soak's latency (`swarm bench soak`) minus this is the
 robots' own share.
@@ -97,6 +100,11 @@ class Driver:
             self._subs.append(self.session.declare_subscriber(outbox, self._answer))
             self._subs.append(self.session.declare_subscriber(
                 f"{fleet}/echo/{i}/ready", lambda s, i=i: self._ready.add(i)))
+
+    @property
+    def ready(self) -> int:
+        """How many echo processes have said they are listening."""
+        return len(self._ready)
 
     def wait_ready(self, timeout: float) -> bool:
         """True once every echo process has said it is listening."""

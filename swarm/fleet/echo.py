@@ -61,7 +61,7 @@ def bench_echo(counts: list[int], seconds: float = 30.0, period: float = 0.1,
                     echoes.append(c)
                 driver = Driver(client_spec(connect, connect_timeout=10.0), FLEET, n, payload_bytes)
                 if not driver.wait_ready(60.0):
-                    raise SwarmError(f"{n - len(driver._ready)} of {n} echo processes did not start "
+                    raise SwarmError(f"{n - driver.ready} of {n} echo processes did not start "
                                      f"within 60 s (logs in {logs})")
                 driver.run(seconds, period)
                 ticks = int(round(seconds / period))
