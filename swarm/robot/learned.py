@@ -50,6 +50,7 @@ class LearnedAction:
         self.owner = owner
         self.index = index
         self.name = owner.layer.actions[index].name
+        self._empty_at_start = False
 
     def start(self, p: Perception) -> None:
         self._empty_at_start = p.self_state.gripper != "holding"
