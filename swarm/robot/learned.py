@@ -88,7 +88,9 @@ class LearnedSkills:
     def held_percept(self, index: int) -> dict[tuple[str, str], float]:
         """I_a with the objects action `index` is bound to at the optimum of their features, as
         an object in the jaws is (`skill.held = "extreme"`): the value of smallest |v| in the
-        range seen, the range's near end or 0 (the goal of "decrease", Eq. 7.5)."""
+        range seen, the range's near end or 0 (the goal of "decrease", Eq. 7.5, the one control
+        function of §7.3; an "increase" or "keep" action bound to the object would see its held
+        object there too, which is not its optimum: the option is meant for §7.3's skills)."""
         action = self.layer.actions[index]
         out = dict(self.percept)
         for obj in dict.fromkeys(action.objects):
