@@ -26,20 +26,21 @@ import zenoh
 from swarm.bus.session import SessionSpec, open_session
 
 
-def keys(fleet: str, index: int) -> tuple[str, str]:
-    """(key the driver puts on, key the echo answers on) of echo process `index`."""
-    return f"{fleet}/echo/{index}/in", f"{fleet}/echo/{index}/out"
+def keys(fleet: str, index: int) -> tuple[str, str, str]:
+    """(key the driver puts on, key the echo answers on, key it says it is ready on) of echo
+    process `index` (the echo bench's keys, spelled here only)."""
+    return f"{fleet}/echo/{index}/in", f"{fleet}/echo/{index}/out", f"{fleet}/echo/{index}/ready"
 
 
 def serve(spec: SessionSpec, fleet: str, index: int, stop: threading.Event) -> None:
     """Answer every payload on the process's key with the same bytes until `stop` is set."""
     session = open_session(spec)
-    inbox, outbox = keys(fleet, index)
+    inbox, outbox, ready_key = keys(fleet, index)
     q: queue.SimpleQueue = queue.SimpleQueue()
     pub = session.declare_publisher(outbox, congestion_control=zenoh.CongestionControl.BLOCK,
                                     reliability=zenoh.Reliability.RELIABLE, express=True)
     sub = session.declare_subscriber(inbox, lambda s: q.put(s.payload.to_bytes()))
-    ready = session.declare_publisher(f"{fleet}/echo/{index}/ready")
+    ready = session.declare_publisher(ready_key)
     answered = False
     try:
         while not stop.is_set():
@@ -93,13 +94,13 @@ class Driver:
         self._pubs = []
         self._subs = []
         for i in range(n):
-            inbox, outbox = keys(fleet, i)
+            inbox, outbox, ready_key = keys(fleet, i)
             self._pubs.append(self.session.declare_publisher(
                 inbox, congestion_control=zenoh.CongestionControl.BLOCK,
                 reliability=zenoh.Reliability.RELIABLE, express=True))
             self._subs.append(self.session.declare_subscriber(outbox, self._answer))
             self._subs.append(self.session.declare_subscriber(
-                f"{fleet}/echo/{i}/ready", lambda s, i=i: self._ready.add(i)))
+                ready_key, lambda s, i=i: self._ready.add(i)))
 
     @property
     def ready(self) -> int:
