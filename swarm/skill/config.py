@@ -50,7 +50,7 @@ class SkillConfig(Params, key="skill"):
     tolerance"; ours). Measured on ctf1, learned skills, seeds 1-8, 1,800 s: 0.05 lets "decrease
     distance to object" succeed ~0.4 m short of the jaws (22 deliveries in seeds 1-6); 0.02 and
     0.01 gave 33 and 34 there, 43 each over seeds 1-8."""
-    tolerance_of: str = param("range", choices=("range", "value"))
+    tolerance_of: str = param("range", choices=("range", "value", "extreme"))
     """What `tolerance` is a fraction of at the success end: "range" the feature's observed range
     (the reading so far), "value" (ours) the extremal value itself where a "decrease" goal is an
     extreme other than 0 (the distance to an object: lo = 0.275 m, C_s at 0.28 m), the range
@@ -59,7 +59,10 @@ class SkillConfig(Params, key="skill"):
     0.35-0.40 m, none of 58 successes with the object between the jaws (they take it at 0.34 m),
     and 40 of them 3-5 cm short; what followed were carries without an object. "value" cures
     that but also puts the goal's distance (its nearest is not 0 either) within 2 % of its
-    nearest: seed 1's carries then failed, 83 actions and 193 s a push."""
+    nearest: seed 1's carries then failed, 83 actions and 193 s a push. "extreme" (ours) takes
+    the value only where it stands clear of 0, farther from it than the range's share: the
+    object's distance (lo about 0.28 m) succeeds within tolerance x lo, a base's distance (lo a
+    few mm) and the angles keep the range's share."""
     held: str = param("lost", choices=("lost", "extreme"))
     """What an action bound to the object sees once its object is in the jaws (a held object is
     no "nearest free object" of I_a): "lost" (so far) the features vanish and the run fails after

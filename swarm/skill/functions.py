@@ -385,10 +385,11 @@ class Extremes:
 
 
 def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float,
-                   relative: bool = False) -> tuple[float, float]:
+                   relative: bool | str = False) -> tuple[float, float]:
     """(success, abort) contribution of one error function for its feature's range [lo, hi];
-    `relative`: a "decrease" towards an extreme that is not 0 succeeds within tolerance x that
-    value (see `thresholds`)."""
+    `relative` True or "value": a "decrease" towards an extreme that is not 0 succeeds within
+    tolerance x that value; "extreme": only where that extreme stands clear of 0, farther from
+    it than the range's share t (see `thresholds`)."""
     t = tolerance * (hi - lo)
     if e.control == "keep":
         # The best value v_i - delta depends on the reference; 0 error is reachable, the largest
@@ -397,12 +398,13 @@ def _contributions(e: ErrorFunction, lo: float, hi: float, tolerance: float,
     near = 0.0 if lo <= 0.0 <= hi else min(abs(lo), abs(hi))  # smallest |v| in the range
     far = max(abs(lo), abs(hi))  # largest |v|, at an end of the range
     if e.control == "decrease":
-        return near + (tolerance * near if relative and near > 0.0 else t), far - t
+        of_value = near > t if relative == "extreme" else bool(relative) and near > 0.0
+        return near + (tolerance * near if of_value else t), far - t
     return 1.0 / (far - t), 1.0 / max(near + t, INCREASE_FLOOR)  # increase
 
 
 def success_levels(skill: Skill | BoundSkill, extremes: Extremes,
-                   tolerance: float, relative: bool = False) -> tuple[float, ...]:
+                   tolerance: float, relative: bool | str = False) -> tuple[float, ...]:
     """Each error function's success contribution to C_s (see `thresholds`): with
     `skill.success = "each"` a skill succeeds when every error is at or below its own level."""
     s = skill.skill if isinstance(skill, BoundSkill) else skill
@@ -412,7 +414,7 @@ def success_levels(skill: Skill | BoundSkill, extremes: Extremes,
 
 
 def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float,
-               relative: bool = False) -> tuple[float, float]:
+               relative: bool | str = False) -> tuple[float, float]:
     """(C_s, C_a) of the progress function (Eq. 6.5) from the extremes of the skill's features.
 
     Our reading of "the values of W calculated from the error functions with extremal values for
@@ -427,7 +429,11 @@ def thresholds(skill: Skill | BoundSkill, extremes: Extremes, tolerance: float,
     "value"`, ours) a "decrease" whose best value is an end of the range other than 0 succeeds
     within tolerance x that value instead ("extremal values ... increased by a small tolerance"
     read as a share of the value): the distance to an object in [0.275, 5.7] m then succeeds at
-    0.28 m, not at 0.383 m, 4 cm outside the jaws (they take it at 0.34 m). SkillError if a
+    0.28 m, not at 0.383 m, 4 cm outside the jaws (they take it at 0.34 m). With `relative =
+    "extreme"` (`skill.tolerance_of = "extreme"`, ours) only where that value stands clear of 0,
+    farther from it than t: the object's 0.275 m is (t = 0.11 m), a base's nearest 0.003 m is
+    not, so a base approach keeps its range share instead of a level 0.06 mm from the centre,
+    which no carry reaches. SkillError if a
     feature was not seen, its range is a point, or the tolerance is so large that C_s >= C_a.
     """
     if not (math.isfinite(tolerance) and 0.0 <= tolerance < 0.5):

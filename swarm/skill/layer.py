@@ -137,7 +137,7 @@ class SkillLayer:
 
     def __init__(self, config: SkillConfig | None = None, n_actuators: int = 2) -> None:
         self.config = c = config or SkillConfig()
-        self.relative = c.tolerance_of == "value"
+        self.relative: bool | str = {"range": False, "value": True}.get(c.tolerance_of, c.tolerance_of)
         """C_s from the extremal value itself at a non-zero "decrease" goal (`thresholds`)."""
         self.n_actuators = int(n_actuators)
         self.manager = SkillManager(ManagerParams.from_config(c))

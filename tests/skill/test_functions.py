@@ -203,6 +203,19 @@ def test_relative_tolerance_puts_the_success_level_at_the_extreme_not_a_share_of
         (0.02 * 2 * math.pi, 0.275 * 1.02))
 
 
+def test_extreme_tolerance_takes_the_value_only_where_it_stands_clear_of_zero():
+    """tolerance_of = "extreme": the object's nearest 0.275 m (beyond the range's share, 0.108 m)
+    succeeds within 2 % of itself; a base's nearest 3 mm keeps the range's share (with "value"
+    it would succeed 0.06 mm from the centre, which no carry reaches)."""
+    ex = _extremes(angle=(-math.pi, math.pi), distance=(0.275, 5.685))
+    approach = BoundSkill(Skill((DEC_DIST,)), ("o",))
+    assert thresholds(approach, ex, 0.02, relative="extreme")[0] == pytest.approx(0.275 * 1.02)
+    base = _extremes(angle=(-math.pi, math.pi), distance=(0.003, 5.4))
+    goal = BoundSkill(Skill((DEC_DIST,)), ("o",))
+    assert thresholds(goal, base, 0.02, relative="extreme") == thresholds(goal, base, 0.02)
+    assert thresholds(goal, base, 0.02, relative="value")[0] == pytest.approx(0.003 * 1.02)
+
+
 def test_a_bound_skill_is_calibrated_on_its_own_objects_ranges():
     ex = Extremes()
     for d_ball, d_base in ((0.3, 0.0), (4.0, 5.0)):  # the robot can stand on the base, not the ball
