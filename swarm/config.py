@@ -234,6 +234,13 @@ class RobotConfig(Params, key="robots"):
     memory its recorded failure went stale once the base was found (swarm/robot/learning.py).
     "record": every skill may be chosen at any time, and every blind failure is experience
     (§5 as printed)."""
+    held_observation: str = param("seen", choices=("seen", "zero"))
+    """Learning controller, push drive (Eq. 7.3's I_s = (d_g, alpha_g, d_q, alpha_q)): where a
+    held object is in the observation. "seen" (the thesis' reading): at the distance it is
+    seen, which in our jaws is 0.323-0.348 m, the distance at which a free object in front of
+    them is taken (0.322-0.35 m; measured on ctf1, learned skills, seed 17), so no region can
+    tell holding from not and the holding states' greedy actions were taken empty-handed (and
+    the other way round). "zero" (ours, as §8.6's observation has it): at d_q = 0."""
     imitation: bool = param(False)
     """Whether the robot watches the others and imports what it understands of their rewarded
     behaviour into its strategy (§8), for controller = "learning"."""

@@ -34,10 +34,16 @@ def _nearest(items, default_range: float):
     return best, best_d
 
 
-def push_observation(p: Perception, goal_base: str, sensor_range: float) -> np.ndarray:
-    """I_s of Eq. 7.3: (d_g, alpha_g, d_q, alpha_q)."""
+def push_observation(p: Perception, goal_base: str, sensor_range: float,
+                     held_at_zero: bool = False) -> np.ndarray:
+    """I_s of Eq. 7.3: (d_g, alpha_g, d_q, alpha_q), q the nearest object. With `held_at_zero`
+    (`held_observation = "zero"`, config.py) a held object is q at d_q = 0, as §8.6's
+    observation has it (`collect_observation`); else at the distance it is seen."""
     g = next((b for b in p.bases if b.id == goal_base), None)
     q, d_q = _nearest(p.objects, sensor_range)
+    if held_at_zero and p.self_state.holding >= 0:
+        q = next((o for o in p.objects if o.id == p.self_state.holding), q)
+        d_q = 0.0
     d_g = math.hypot(g.x, g.y) if g else sensor_range
     a_g = math.atan2(g.y, g.x) if g else math.pi
     a_q = math.atan2(q.y, q.x) if q else math.pi

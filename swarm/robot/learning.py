@@ -145,7 +145,8 @@ class LearningController:
     def observation(self, p: Perception) -> np.ndarray:
         """I_s of the robot's drive (Eq. 7.3 or §8.6)."""
         if self.drive == "push":
-            return push_observation(p, self.goal_base, self.sensor_range)
+            return push_observation(p, self.goal_base, self.sensor_range,
+                                    self.robot.held_observation == "zero")
         return collect_observation(p, self.base_ids, self.sensor_range)
 
     def state(self) -> str:

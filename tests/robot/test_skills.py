@@ -79,6 +79,18 @@ def test_push_observation_eq_7_3():
     assert list(blind) == [8.0, math.pi, 8.0, math.pi]
 
 
+def test_push_observation_puts_a_held_object_at_zero_only_when_asked():
+    """held_observation = "zero": the held object is q at d_q = 0 even where a free one is
+    nearer; "seen" (the thesis' reading): the nearest object at its distance."""
+    p = perc(objects=[obj(0.33, 0.0, 1), obj(0.0, 0.3)], holding=1, gripper="holding")
+    seen = push_observation(p, "red", 8.0)
+    assert seen[2] == pytest.approx(0.3) and seen[3] == pytest.approx(math.pi / 2)
+    zero = push_observation(p, "red", 8.0, held_at_zero=True)
+    assert zero[2] == 0.0 and zero[3] == pytest.approx(0.0)
+    assert list(push_observation(perc(objects=[obj(0.0, 1.0)]), "red", 8.0, held_at_zero=True)) == \
+        list(push_observation(perc(objects=[obj(0.0, 1.0)]), "red", 8.0))
+
+
 def test_collect_observation_8_6():
     o = collect_observation(perc(objects=[obj(1.0, 0.0), obj(0.0, 2.9, 1)]), ["red", "black"], 8.0)
     # closest object (1, 0) is nearest to red (2, 0.5)
