@@ -99,6 +99,12 @@ class LearnedSkills:
                 out[(obj, feature)] = 0.0 if lo <= 0.0 <= hi else (lo if lo > 0.0 else hi)
         return out
 
+    def perceived(self) -> np.ndarray:
+        """Per notified action: whether every feature it is bound to is in I_a now (an action
+        bound to the held object, or to one out of view, is not; `skill.unperceived`)."""
+        return np.array([all((obj, e.feature) in self.percept for e, obj in zip(a.skill.errors, a.objects))
+                         for a in self.layer.actions], dtype=bool)
+
     def explore(self, p: Perception, rng: np.random.Generator) -> SkillStep:
         """One exploration tick (§6.1.1)."""
         motor = self.layer.explore(self.percept, p.t, rng)

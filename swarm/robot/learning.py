@@ -307,7 +307,14 @@ class LearningController:
     def _available(self) -> np.ndarray | None:
         """The skills the strategy may choose now (`unseen_target`, config.py): None = all; with
         "unavailable" not the approaches to bases never perceived, unless no base is known at
-        all (then a blind approach is the only search for one)."""
+        all (then a blind approach is the only search for one). Learned skills: with
+        `skill.unperceived = "unavailable"` not the actions whose bound features are not
+        perceived now, unless none is (then every action, and they fail as before)."""
+        if self.learned is not None:
+            if self.robot.skill.unperceived != "unavailable":
+                return None
+            ok = self.learned.perceived()
+            return None if len(ok) != len(self.skills) or ok.all() or not ok.any() else ok
         if self.robot.unseen_target != "unavailable":
             return None
         bases = [getattr(k, "base_id", None) for k in self.skills]

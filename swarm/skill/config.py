@@ -70,6 +70,15 @@ class SkillConfig(Params, key="skill"):
     (ours) the held object at the optimum of its features (the thesis' ball stays in view in its
     passive gripper, as near as it comes): the grasp is the approach's success. Only for runs
     started with the gripper empty; the models never learn from it."""
+    unperceived: str = param("fail", choices=("fail", "unavailable"))
+    """An action whose bound features are not perceived when the strategy decides (the object
+    it is bound to is in the jaws, out of view or gone): "fail" (so far) it may be chosen and
+    fails at once, a failure the strategy records from that state; "unavailable" (ours, as
+    `unseen_target` for the hand-made skills) it is not offered, a failed precondition rather
+    than a test of the skill (cf. the "⊥" of Valid_j, §9.2). Measured on ctf1 (seed 17, pushes
+    20-30, learned_held0): in the holding regions every action bound to the object failed at
+    once and the §5.6 wait made each cost 2.1 s; P_f, driven by those failures, explored in 85 %
+    of the decisions there."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance

@@ -7,7 +7,7 @@ from dataclasses import replace
 import pytest
 
 from swarm.config import RobotConfig
-from swarm.protocol import Perception, SeenObject, SelfState
+from swarm.protocol import Perception, SeenBase, SeenObject, SelfState
 from swarm.robot.learned import LearnedAction, LearnedSkills
 from swarm.robot.preprocess import factored_perception
 from swarm.robot.skills import FAILURE, RUNNING, SUCCESS
@@ -65,3 +65,16 @@ def test_an_approach_started_while_holding_does_not_count_the_held_object():
     skills = _skills("extreme")
     statuses = _run(skills, LearnedAction(skills, 0), [(0.1 * k, 0.31, True) for k in range(5)])
     assert SUCCESS not in statuses
+
+
+def test_an_action_bound_to_the_held_object_is_not_perceived_one_bound_to_a_base_is():
+    """`skill.unperceived = "unavailable"` offers only the actions whose bound features are in
+    I_a: holding, the object leaves I_a, so the approach is masked and the base's stays."""
+    skills = _skills("extreme")
+    to_base = BoundSkill(Skill((ErrorFunction("distance", "decrease"),)), ("red",))
+    skills.layer.actions.append(to_base)
+    base = SeenBase("red", 2.0, 0.5, 0.35)
+    for holding, expected in ((False, [True, True]), (True, [False, True])):
+        p = replace(_perception(1.0, 0.31, holding), bases=(base,))
+        skills.percept = factored_perception(p, skills.robot.skill.features)
+        assert skills.perceived().tolist() == expected
