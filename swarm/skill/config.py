@@ -89,6 +89,14 @@ class SkillConfig(Params, key="skill"):
     (farther from its goal than ever seen) may still bring the error down (see layer.py)."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
+    stall_seconds: float | None = param(None, lo=0.1, hi=3600.0)
+    """A requested skill whose W has not fallen below its best so far by the tolerance's share of
+    its features' ranges for this long fails (ours; None: only success, abort and the time
+    limit end it, as so far). Measured on ctf1 (learned_masked, seed 17, pushes 20-30): 452 of
+    921 s went to runs that ended at the 30-s limit, nearly all allocations whose goals
+    exclude each other ("decrease angle(yellow) + decrease distance(object)") or "decrease
+    angle + distance" of the base at its centre, where the bearing swings as the distance goes
+    to 0."""
     lost_seconds: float = param(1.0, lo=0.0, hi=3600.0)
     """A running skill whose features have not been perceived for this long fails; one whose
     features are missing when it starts fails at once (ours)."""

@@ -110,6 +110,11 @@ class _Run:
         self.lost = lost
         self.seen = self.t0 if known else -np.inf
         """When the skill's features were last all perceived."""
+        self.stall: float | None = None
+        """Seconds without progress after which the run fails (`skill.stall_seconds`), or None."""
+        self.margin = 0.0
+        """The progress that counts: W below its best so far by more than this."""
+        self._best, self._t_best = np.inf, self.t0
 
     def succeeded(self, percept: Percept) -> bool:
         """The skill's goal holds at `percept` (Eq. 6.5's W <= C_s, or every error at its level)."""
@@ -122,11 +127,17 @@ class _Run:
             self.seen = t
             if self.c_a == np.inf:  # not calibrated (no extremes yet): only the limits end it
                 return FAILURE if t - self.t0 > time_limit else RUNNING
-            s = status(self.action.W(self.ref, percept), self.c_s, self.c_a)
+            w = self.action.W(self.ref, percept)
+            s = status(w, self.c_s, self.c_a)
             if self.levels is not None and s != FAILURE:
                 s = SUCCESS if self.succeeded(percept) else RUNNING
             if s == FAILURE or (s == SUCCESS and t - self.t0 >= self.hold):
                 return s
+            if self.stall is not None:
+                if w < self._best - self.margin:
+                    self._best, self._t_best = w, t
+                elif s == RUNNING and t - self._t_best > self.stall:
+                    return FAILURE
         elif t - self.seen > self.lost:
             return FAILURE
         return FAILURE if t - self.t0 > time_limit else RUNNING
@@ -309,8 +320,13 @@ class SkillLayer:
         if not 0 <= action < len(self.actions):
             raise IndexError(f"action {action} is not one of the {len(self.actions)} notified skills")
         bound = self.actions[action]
-        self._running = self._run(bound, percept, t) or _Run(
+        self._running = run = self._run(bound, percept, t) or _Run(
             bound, percept, t, 0.0, np.inf, lost=self.config.lost_seconds)
+        if self.config.stall_seconds is not None and run.c_a < np.inf:
+            run.stall = self.config.stall_seconds
+            run.margin = self.config.tolerance * sum(
+                hi - lo for lo, hi in (self.extremes.range(e.feature, o)
+                                       for e, o in zip(bound.skill.errors, bound.objects)))
 
     def execute(self, percept: Percept, t: float,
                 deadline: Callable[[], bool] | None = None) -> tuple[np.ndarray, str]:

@@ -120,6 +120,32 @@ def test_a_skill_whose_object_is_not_perceived_fails():
     assert layer.execute(other, 22.0)[1] == FAILURE  # unseen since 20.9
 
 
+def test_a_run_that_stops_making_progress_fails_after_stall_seconds():
+    """`stall_seconds` = 2: W must fall below its best by the tolerance's share of the range
+    (0.02 x 4.7 m here) within 2 s; a run that keeps closing in stays running, one that hovers
+    fails, and with None only the time limit would end it."""
+    def layer_for(stall):
+        layer = SkillLayer(SkillConfig(stall_seconds=stall, skill_time_limit=30.0))
+        skill = next(s for s in layer.manager.candidates if s.name == "decrease distance")
+        layer.actions.append(layer.manager.bind(skill, ["object"])[0])
+        for d in (0.3, 5.0):
+            layer.extremes.update({("object", "distance"): d})
+        layer.exploit()
+        return layer
+
+    def seen(d):
+        return {("object", "distance"): d}
+
+    closing = layer_for(2.0)
+    closing.start(0, seen(3.0), 0.0)
+    assert all(closing.execute(seen(3.0 - 0.1 * k), 0.5 * k)[1] == RUNNING for k in range(1, 20))
+    for stall, last in ((2.0, FAILURE), (None, RUNNING)):
+        hover = layer_for(stall)
+        hover.start(0, seen(3.0), 0.0)
+        statuses = [hover.execute(seen(2.0 + 0.05 * (k % 2)), 0.5 * k)[1] for k in range(1, 10)]
+        assert statuses[:5] == [RUNNING] * 5 and statuses[-1] == last
+
+
 def test_a_step_longer_than_the_tick_holds_the_command_and_learns_once_per_step():
     """`step_seconds` = 3 ticks: the layer learns from one experience per step and commands a
     new motor vector only at a step's start, in exploration and in exploitation."""
