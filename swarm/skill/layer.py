@@ -64,6 +64,13 @@ Choices where the thesis is open:
   failed (a held object leaves I_a), those on the base aborted at once, and it stood still for
   the remaining 3,100 s of the run. "start" (ours) aborts a run at max(C_a, W at its start + the
   tolerance's share of the ranges); "calibrated" is the thesis' reading.
+- A run that makes no progress (`stall_seconds`, ours; off by default): the thesis ends a skill
+  by Eq. 6.5 alone, and our time limit waited 30 s for allocations whose goals exclude each
+  other ("decrease angle(yellow) + decrease distance(object)") and for the bearing of a base
+  the robot stands on. With it, a requested skill fails once W has not fallen below its best
+  by the tolerance's share of its features' ranges for that long (measured on ctf1, seeds 17
+  and 2: the runs ending at the limit took 49 % and 27 % of pushes 20-30 before, 7 % and 0 %
+  after; see docs/results/ch7-learned-stall).
 - In lockstep mode there is no wall-clock budget: the minimizer's evaluation caps bound it, so
   a run is reproducible; the robot may pass a `deadline` in realtime mode.
 """
