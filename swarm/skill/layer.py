@@ -296,12 +296,17 @@ class SkillLayer:
         levels = (success_levels(action, self.extremes, self.config.tolerance, self.relative)
                   if self.config.success == "each" else None)
         if self.config.abort == "start" and all(k in percept for k in action.keys):
-            ranges = [self.extremes.range(e.feature, o)
-                      for e, o in zip(action.skill.errors, action.objects)]
-            margin = self.config.tolerance * sum(hi - lo for lo, hi in ranges)
-            c_a = max(c_a, action.W(percept, percept) + margin)
+            c_a = max(c_a, action.W(percept, percept) + self._range_share(action))
         return _Run(action, percept, t, c_s, c_a, self.config.hold_seconds, self.config.lost_seconds,
                     levels)
+
+    def _range_share(self, action: BoundSkill) -> float:
+        """The tolerance's share of the ranges of `action`'s features (known: the action is
+        calibrated): how far W may rise before "start" aborts, and must fall to count as
+        progress for `stall_seconds`."""
+        return self.config.tolerance * sum(
+            hi - lo for lo, hi in (self.extremes.range(e.feature, o)
+                                   for e, o in zip(action.skill.errors, action.objects)))
 
     def pop_new_actions(self) -> list[BoundSkill]:
         """Actions notified since the last call (§6.2.1.3); their index is their place in `actions`."""
@@ -330,10 +335,7 @@ class SkillLayer:
         self._running = run = self._run(bound, percept, t) or _Run(
             bound, percept, t, 0.0, np.inf, lost=self.config.lost_seconds)
         if self.config.stall_seconds is not None and run.c_a < np.inf:
-            run.stall = self.config.stall_seconds
-            run.margin = self.config.tolerance * sum(
-                hi - lo for lo, hi in (self.extremes.range(e.feature, o)
-                                       for e, o in zip(bound.skill.errors, bound.objects)))
+            run.stall, run.margin = self.config.stall_seconds, self._range_share(bound)
 
     def execute(self, percept: Percept, t: float,
                 deadline: Callable[[], bool] | None = None) -> tuple[np.ndarray, str]:

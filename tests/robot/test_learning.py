@@ -130,3 +130,25 @@ def test_a_base_never_perceived_is_not_offered_while_another_is_known():
     assert "approach_black" not in before and {"approach_red", "approach_object"} <= before
     assert "approach_black" in after
     assert "approach_black" in chosen("record", None)[0]
+
+
+def test_learned_actions_whose_object_is_held_are_not_offered_only_when_asked():
+    """`skill.unperceived = "unavailable"`: holding, the action bound to the object (not in
+    I_a) is masked and the base's is offered; not holding, nothing is masked; "fail" never
+    masks."""
+    from swarm.robot.preprocess import factored_perception
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+
+    dist = Skill((ErrorFunction("distance", "decrease"),))
+    for unperceived, held_mask in (("unavailable", [False, True]), ("fail", None)):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "skills": "learned",
+             "skill": {"unperceived": unperceived}}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
+        c.skills = c.learned.actions()
+        for holding, expected in ((False, None), (True, held_mask)):
+            p = perc(1, "holding" if holding else "open", holding=0 if holding else -1)
+            c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
+            mask = c._available()
+            assert (None if mask is None else mask.tolist()) == expected
