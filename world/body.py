@@ -5,7 +5,14 @@ costs (NOTES.md):
 
 - base: the chassis box (length x width x height, `morphology.mass`) plus the two gripper jaws
   as fixed collision prongs on its front (for form "barb" with inward hooks at their tips; see
-  `world.gripper`), all one compound shape;
+  `world.gripper`), all one compound shape. With `morphology.rear = "round"` the chassis is a
+  box from the wheel axle to the front and a half disc of the chassis' width about the axle
+  behind it (a cylinder), so that every point behind the axle stays within half the width of
+  it: turning on the spot, the axle's midpoint is the centre of rotation, and a box's rear
+  corner then swings out by up to its distance from the axle (0.33 m for the default chassis,
+  against 0.19 m to its side), which pins a box that lies flush along a wall (it can only
+  slide along it); the round back lets it turn away. The centre of mass stays at the chassis
+  centre in both;
 - links 0, 1: left and right driven wheels, revolute joints under PyBullet velocity motors.
   Their collision shape is a sphere (one contact point with the floor: stable and cheap), their
   visual a cylinder;
@@ -130,6 +137,8 @@ class BodyGeometry:
     barb: float
     """Inward reach of the barbs at the jaw tips (0 for form "normal")."""
     wheel_x: float
+    rear: float
+    """x of the chassis' back (-length / 2 for a square rear, wheel_x - width / 2 for a round one)."""
     track: float
     """Distance between the wheels' contact points, metres."""
     rated_force: float
@@ -155,7 +164,8 @@ def geometry(m: MorphologyConfig, floor_friction: float) -> BodyGeometry:
     total_mass = m.mass + 2 * WHEEL_MASS + CASTER_MASS
     # load on the wheels: their share of the weight (centre of mass at the chassis centre, rear
     # caster behind), less what pushing with force F at PUSH_HEIGHT tips onto the rear caster
-    caster_x = -length / 2 + CASTER_RADIUS + 0.02
+    rear = -length / 2 if m.rear == "square" else wheel_x - width / 2
+    caster_x = rear + CASTER_RADIUS + 0.02
     wheelbase = wheel_x - caster_x
     static = -caster_x / wheelbase * total_mass * G
     floor = max(floor_friction, 1e-3)
@@ -177,7 +187,7 @@ def geometry(m: MorphologyConfig, floor_friction: float) -> BodyGeometry:
         jaw_depth=m.gripper_length, half_span=half_span,
         jaw_top=GROUND_CLEARANCE + JAW_HEIGHT,
         barb=min(BARB_DEPTH, m.gripper_span / 4) if m.form == "barb" else 0.0,
-        wheel_x=wheel_x, track=track, rated_force=rated_force, drive_force=drive_force,
+        wheel_x=wheel_x, rear=rear, track=track, rated_force=rated_force, drive_force=drive_force,
         wheel_torque=drive_force / 2 * WHEEL_RADIUS, wheel_friction=wheel_friction,
         total_mass=total_mass,
         footprint=math.hypot(max(reach_x, length / 2), reach_y),
@@ -222,7 +232,11 @@ class RobotBody:
         jaw_z = GROUND_CLEARANCE + JAW_HEIGHT / 2 - z0  # jaw centre relative to base frame
         jaw_x = g.front + g.jaw_depth / 2
         jaw_y = g.half_span + JAW_THICKNESS / 2
-        boxes = [([0, 0, 0], [g.length / 2, g.width / 2, hz]),
+        if self.morphology.rear == "round":  # box from the axle forward, half disc behind
+            chassis = ([(g.wheel_x + g.front) / 2, 0, 0], [(g.front - g.wheel_x) / 2, g.width / 2, hz])
+        else:
+            chassis = ([0, 0, 0], [g.length / 2, g.width / 2, hz])
+        boxes = [chassis,
                  ([jaw_x, jaw_y, jaw_z], [g.jaw_depth / 2, JAW_THICKNESS / 2, JAW_HEIGHT / 2]),
                  ([jaw_x, -jaw_y, jaw_z], [g.jaw_depth / 2, JAW_THICKNESS / 2, JAW_HEIGHT / 2])]
         if jaw_y + JAW_THICKNESS / 2 > g.width / 2:
@@ -234,19 +248,26 @@ class RobotBody:
             by = g.half_span - g.barb / 2
             boxes += [([bx, by, jaw_z], [JAW_THICKNESS / 2, g.barb / 2, JAW_HEIGHT / 2]),
                       ([bx, -by, jaw_z], [JAW_THICKNESS / 2, g.barb / 2, JAW_HEIGHT / 2])]
-        n = len(boxes)
+        kinds = [p.GEOM_BOX] * len(boxes)
+        radii, lengths = [0.0] * len(boxes), [0.0] * len(boxes)
+        colours = [[0.3, 0.36, 0.48, 1.0]] + [[0.15, 0.15, 0.15, 1.0]] * (len(boxes) - 1)
+        if self.morphology.rear == "round":
+            boxes.append(([g.wheel_x, 0, 0], [0.0, 0.0, 0.0]))
+            kinds.append(p.GEOM_CYLINDER)
+            radii.append(g.width / 2)
+            lengths.append(2 * hz)
+            colours.append(colours[0])
         col = p.createCollisionShapeArray(
-            [p.GEOM_BOX] * n, halfExtents=[b[1] for b in boxes],
+            kinds, radii=radii, halfExtents=[b[1] for b in boxes], lengths=lengths,
             collisionFramePositions=[b[0] for b in boxes], physicsClientId=c)
-        colours = [[0.3, 0.36, 0.48, 1.0]] + [[0.15, 0.15, 0.15, 1.0]] * (n - 1)
         vis = p.createVisualShapeArray(
-            [p.GEOM_BOX] * n, halfExtents=[b[1] for b in boxes],
+            kinds, radii=radii, halfExtents=[b[1] for b in boxes], lengths=lengths,
             visualFramePositions=[b[0] for b in boxes], rgbaColors=colours, physicsClientId=c)
 
         wheel_col = p.createCollisionShape(p.GEOM_SPHERE, radius=WHEEL_RADIUS, physicsClientId=c)
         wheel_vis = p.createVisualShape(p.GEOM_CYLINDER, radius=WHEEL_RADIUS, length=0.04,
                                         rgbaColor=[0.1, 0.1, 0.1, 1.0], physicsClientId=c)
-        rear_x = -g.length / 2 + CASTER_RADIUS + 0.02
+        rear_x = g.rear + CASTER_RADIUS + 0.02
         front_x = g.length / 2 - CASTER_RADIUS - 0.02
         caster_col = p.createCollisionShapeArray(
             [p.GEOM_SPHERE] * 2, radii=[CASTER_RADIUS] * 2,

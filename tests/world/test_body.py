@@ -177,3 +177,42 @@ def test_a_robots_gripper_state_is_visible_to_others(make_sim, drive):
     (seen,) = sim.perceptions()["b"].robots
     assert (seen.gripper, seen.lifted) == ("closed", True)
     assert sim.perceptions()["a"].self_state.gripper == "closed"
+
+
+def _flush_along_top_wall(make_sim, drive, rear: str):
+    """A robot driven at a shallow angle into the top wall of a 6 x 6 m arena until it lies
+    flush along it, heading along the wall."""
+    sim = make_sim([{"id": "a", "position": [-1.0, 2.45], "yaw": 20.0, "morphology": {"rear": rear}}],
+                   arena={"size": [6.0, 6.0]})
+    drive(sim, 90, {"a": Command(0, motor=(1.0, 0.0))})
+    tr = sim.truth().robots[0]
+    assert abs(tr.yaw) < 0.01 and tr.y == pytest.approx(3.0 - 0.19, abs=0.005)  # flush
+    assert sim.perceptions()["a"].self_state.bumper
+    return sim
+
+
+def test_a_square_robot_flush_along_a_wall_cannot_turn(make_sim, drive):
+    # turning on the spot about the axle, a rear corner would swing into the wall: it only slides
+    sim = _flush_along_top_wall(make_sim, drive, "square")
+    for motor in ((0.0, 1.0), (0.0, -1.0), (0.3, -1.0), (-0.3, 1.0), (1.0, -1.0), (-1.0, -1.0)):
+        drive(sim, 20, {"a": Command(0, motor=motor)})
+        tr = sim.truth().robots[0]
+        assert abs(tr.yaw) < 0.02 and tr.y > 2.8
+
+
+def test_a_round_backed_robot_flush_along_a_wall_turns_away_from_it(make_sim, drive):
+    sim = _flush_along_top_wall(make_sim, drive, "round")
+    drive(sim, 8, {"a": Command(0, motor=(0.0, -1.0))})  # nose away from the wall
+    assert -1.6 < sim.truth().robots[0].yaw < -0.5
+    drive(sim, 20, {"a": Command(0, motor=(1.0, 0.0))})
+    assert sim.truth().robots[0].y < 2.7
+
+
+def test_round_rear_keeps_the_rear_caster_inside_the_half_disc():
+    square = geometry(MorphologyConfig(), floor_friction=0.8)
+    round_ = geometry(MorphologyConfig(rear="round"), floor_friction=0.8)
+    assert square.rear == pytest.approx(-0.22)
+    assert round_.rear == pytest.approx(round_.wheel_x - 0.19)
+    # the caster sits inside the disc, so the wheels carry more of the weight's tipping moment:
+    # a shorter wheelbase, but the default motor's force is still transmitted
+    assert round_.drive_force == square.drive_force == square.rated_force
