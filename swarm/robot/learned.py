@@ -105,6 +105,16 @@ class LearnedSkills:
         return np.array([all((obj, e.feature) in self.percept for e, obj in zip(a.skill.errors, a.objects))
                          for a in self.layer.actions], dtype=bool)
 
+    def applicable(self) -> np.ndarray:
+        """Per notified action: whether it may start now, by `skill.unperceived` (its bound
+        features in I_a) and `skill.satisfied` (its goal not holding already)."""
+        ok = np.ones(len(self.layer.actions), dtype=bool)
+        if self.robot.skill.unperceived != "fail":
+            ok &= self.perceived()
+        if self.robot.skill.satisfied == "unavailable":
+            ok &= ~self.layer.satisfied(self.percept)
+        return ok
+
     def explore(self, p: Perception, rng: np.random.Generator) -> SkillStep:
         """One exploration tick (§6.1.1)."""
         motor = self.layer.explore(self.percept, p.t, rng)

@@ -138,6 +138,7 @@ class LearningController:
                                                observer=self.affordances)
         self.phase = PHASES[0]
         self._next_phase()
+        self.period = scenario.world.control_period
         self._base_radius = {b.id: b.radius for b in scenario.world.bases}
         self._rest_height = min((o.width if o.shape == "sphere" else o.height) / 2
                                 for o in scenario.world.objects) if scenario.world.objects else 0.1
@@ -219,7 +220,7 @@ class LearningController:
         a = motivation.active
         if self._action is None:
             strategy.observe(self.observation(p))
-            self._start(strategy.act(self.observation(p), self.rng, self._available()), p)
+            self._start(self._choose(strategy, p), p)
         else:
             self._r += motivation.r[a]
             self._rho_integral += motivation.rho[a] * dt
@@ -242,7 +243,7 @@ class LearningController:
             s0 = strategy.region(o0)
             s1 = strategy.observe(o, (r, rho), d, result.status == "failure", action=done,
                                   rng=self.rng)
-            self._start(strategy.act(o, self.rng, self._available()), p)
+            self._start(self._choose(strategy, p), p)
             if self.on_interaction is not None:
                 self.on_interaction({
                     "t": p.t, "o": o0.tolist(), "s": s0, "a": done, "d": d, "r": r, "rho": rho,
@@ -304,16 +305,29 @@ class LearningController:
         self._ended = None
         self._last_t = None
 
+    def _choose(self, strategy: Strategy, p: Perception) -> int:
+        """The next action at p among the available ones; with `skill.unperceived = "signal"`
+        a greedy action that cannot start is first recorded as tried and failed in one control
+        period (`SkillConfig.unperceived`)."""
+        o = self.observation(p)
+        available = self._available()
+        if available is not None and self.robot.skill.unperceived == "signal":
+            greedy = strategy.greedy_action(o)
+            if not available[greedy]:
+                strategy.observe(o, (0.0, 0.0), self.period, True, action=greedy, rng=self.rng)
+        return strategy.act(o, self.rng, available)
+
     def _available(self) -> np.ndarray | None:
         """The skills the strategy may choose now (`unseen_target`, config.py): None = all; with
         "unavailable" not the approaches to bases never perceived, unless no base is known at
         all (then a blind approach is the only search for one). Learned skills: with
-        `skill.unperceived = "unavailable"` not the actions whose bound features are not
-        perceived now, unless none is (then every action, and they fail as before)."""
+        `skill.unperceived = "unavailable"` or "signal" not the actions whose bound features are not
+        perceived now, and with `skill.satisfied = "unavailable"` not those whose goal holds
+        already, unless none is left (then every action, as before)."""
         if self.learned is not None:
-            if self.robot.skill.unperceived != "unavailable":
+            if self.robot.skill.unperceived == "fail" and self.robot.skill.satisfied == "hold":
                 return None
-            ok = self.learned.perceived()
+            ok = self.learned.applicable()
             return None if len(ok) != len(self.skills) or ok.all() or not ok.any() else ok
         if self.robot.unseen_target != "unavailable":
             return None

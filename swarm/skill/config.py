@@ -70,7 +70,7 @@ class SkillConfig(Params, key="skill"):
     (ours) the held object at the optimum of its features (the thesis' ball stays in view in its
     passive gripper, as near as it comes): the grasp is the approach's success. Only for runs
     started with the gripper empty; the models never learn from it."""
-    unperceived: str = param("fail", choices=("fail", "unavailable"))
+    unperceived: str = param("fail", choices=("fail", "unavailable", "signal"))
     """An action whose bound features are not perceived when the strategy decides (the object
     it is bound to is in the jaws, out of view or gone): "fail" (so far) it may be chosen and
     fails at once, a failure the strategy records from that state; "unavailable" (ours, as
@@ -78,7 +78,15 @@ class SkillConfig(Params, key="skill"):
     than a test of the skill (cf. the "⊥" of Valid_j, §9.2). Measured on ctf1 (seed 17, pushes
     20-30, learned_held0): in the holding regions every action bound to the object failed at
     once and the §5.6 wait made each cost 2.1 s; P_f, driven by those failures, explored in 85 %
-    of the decisions there."""
+    of the decisions there. "signal" (ours) is "unavailable" that keeps the failure heuristic's
+    evidence: when the greedy action of the robot's region cannot start, the strategy records
+    it as tried and failed in one control period, standing still (what "fail" records when it
+    exploits, without the robot spending the wait on it). With "unavailable" the region's
+    greedy action is never tried where it cannot start, so its failure rate cannot show that
+    the region mixes holding and not: measured on ctf1, learned_stall, seed 20, one region to
+    the end, whose greedy "approach the object" (Q 0.21) held V for the holding states too; the
+    self-loop "decrease angle(yellow)" (one step, nothing changes, Q = gamma^d V = 0.17) then
+    beat the carry "decrease distance(yellow)" (0.04) and was chosen 133 times, 19.5 a push."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance
@@ -102,6 +110,16 @@ class SkillConfig(Params, key="skill"):
     features are missing when it starts fails at once (ours)."""
     hold_seconds: float = param(1.0, lo=0.0, hi=600.0)
     """A requested skill whose goal holds already when it starts reports success after this long (ours)."""
+    satisfied: str = param("hold", choices=("hold", "unavailable"))
+    """An action whose goal holds already when the strategy decides: "hold" (so far) it may be
+    chosen and succeeds after `hold_seconds`, having changed nothing; "unavailable" (ours) it is
+    not offered, as the hand-made skills fail where they do not apply ("approach the object"
+    while holding one, "approach a base" empty-handed on it), and with `unperceived = "signal"`
+    the greedy action so masked is recorded as tried and failed. Measured on ctf1
+    (learned_signal, seed 4, pushes 25-30): in a holding region whose greedy action was
+    "decrease angle(yellow)", started with the base dead ahead it succeeded after its hold,
+    15.5 times a push and 369 times in all (f = 0, so P_f hardly explored), while the carry
+    "decrease distance(yellow)" had been tried 5 times; 41 s of a 69-s push went to carries."""
     babble_seconds: float = param(120.0, lo=0.0, hi=36_000.0)
     """Pure motor babbling (random commands) at the start of exploration, seconds (ours)."""
     babble_hold: float = param(1.0, lo=0.05, hi=60.0)

@@ -308,6 +308,16 @@ class SkillLayer:
             hi - lo for lo, hi in (self.extremes.range(e.feature, o)
                                    for e, o in zip(action.skill.errors, action.objects)))
 
+    def satisfied(self, percept: Percept) -> np.ndarray:
+        """Per notified action: whether its goal holds at `percept` already (its features all
+        perceived and calibrated, and every error at its success level, Eq. 6.5)."""
+        out = np.zeros(len(self.actions), dtype=bool)
+        for i, action in enumerate(self.actions):
+            if all(k in percept for k in action.keys):
+                run = self._run(action, percept, 0.0)
+                out[i] = run is not None and run.succeeded(percept)
+        return out
+
     def pop_new_actions(self) -> list[BoundSkill]:
         """Actions notified since the last call (§6.2.1.3); their index is their place in `actions`."""
         new, self._new = self._new, []

@@ -152,3 +152,57 @@ def test_learned_actions_whose_object_is_held_are_not_offered_only_when_asked():
             c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
             mask = c._available()
             assert (None if mask is None else mask.tolist()) == expected
+
+
+def test_signal_records_the_greedy_action_that_cannot_start_as_failed():
+    """`skill.unperceived = "signal"`: holding, the region's greedy action (bound to the held
+    object) is not offered, and the strategy records it as tried and failed in one control
+    period, from and to the same observation; "unavailable" records nothing."""
+    from swarm.robot.preprocess import factored_perception
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+
+    dist = Skill((ErrorFunction("distance", "decrease"),))
+    for unperceived, recorded in (("signal", 1), ("unavailable", 0)):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "skills": "learned",
+             "skill": {"unperceived": unperceived}}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
+        c.skills = c.learned.actions()
+        strategy = c.strategies[0]
+        strategy.add_actions(2)
+        p = perc(1, "holding", holding=0)
+        c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
+        strategy.observe(c.observation(p))
+        assert strategy.greedy_action(c.observation(p)) == 0  # no experience yet: action 0
+        assert c._choose(strategy, p) == 1
+        exp = strategy.model.experience
+        ids = exp.ids()[:-1]  # the rows whose action has been recorded
+        assert len(ids) == recorded
+        if recorded:
+            d, r, _, failed = exp.outcomes(ids)
+            assert exp.actions(ids).tolist() == [0] and failed.tolist() == [True]
+            assert np.allclose(d, [sc.world.control_period]) and r.tolist() == [0.0]
+
+
+def test_satisfied_unavailable_masks_the_actions_whose_goal_holds_already():
+    """`skill.satisfied = "unavailable"`: with the object at its nearest, "decrease distance
+    (object)" is not offered and "decrease distance(red)" is; "hold" offers both."""
+    from swarm.robot.preprocess import factored_perception
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+
+    dist = Skill((ErrorFunction("distance", "decrease"),))
+    for satisfied, expected in (("unavailable", [False, True]), ("hold", None)):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "skills": "learned",
+             "skill": {"satisfied": satisfied}}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
+        c.skills = c.learned.actions()
+        p = perc(1)
+        c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
+        d_obj, d_red = c.learned.percept[("object", "distance")], c.learned.percept[("red", "distance")]
+        for d_o, d_r in ((d_obj, 0.1), (d_obj + 3.0, d_red + 3.0)):  # red seen far nearer
+            c.learned.layer.extremes.update({("object", "distance"): d_o, ("red", "distance"): d_r})
+        mask = c._available()
+        assert (None if mask is None else mask.tolist()) == expected

@@ -146,6 +146,20 @@ def test_a_run_that_stops_making_progress_fails_after_stall_seconds():
         assert statuses[:5] == [RUNNING] * 5 and statuses[-1] == last
 
 
+def test_satisfied_tells_the_actions_whose_goal_holds_already():
+    """An action's goal holds when every error is at its success level (the nearest distance
+    seen plus the tolerance's share); unperceived or uncalibrated actions are not satisfied."""
+    layer = SkillLayer(SkillConfig())
+    skill = next(s for s in layer.manager.candidates if s.name == "decrease distance")
+    layer.actions += [layer.manager.bind(skill, ["object"])[0], layer.manager.bind(skill, ["red"])[0]]
+    for d in (0.3, 5.0):
+        layer.extremes.update({("object", "distance"): d})
+    near, far = {("object", "distance"): 0.3}, {("object", "distance"): 3.0}
+    assert layer.satisfied(near).tolist() == [True, False]  # "red": not perceived
+    assert layer.satisfied(far).tolist() == [False, False]
+    assert layer.satisfied({**near, ("red", "distance"): 0.0}).tolist() == [True, False]  # red uncalibrated
+
+
 def test_a_step_longer_than_the_tick_holds_the_command_and_learns_once_per_step():
     """`step_seconds` = 3 ticks: the layer learns from one experience per step and commands a
     new motor vector only at a step's start, in exploration and in exploitation."""
