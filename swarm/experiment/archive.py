@@ -57,6 +57,8 @@ class ArchivedRun:
     """The commit (first ten hex digits) the run was made with, or "unknown"."""
     capped: bool | None = None
     """Whether the time cap ended the run before its stop rule (None: the table does not say)."""
+    holding_separation: float = math.nan
+    """`metrics.holding_separation` at the end (runs.csv since 2026-12-25; nan before)."""
 
 
 def _float(s: str) -> float:
@@ -117,7 +119,8 @@ def load(directory: Path) -> tuple[dict, dict[tuple[str, int], ArchivedRun]]:
             capped = row.get("capped")
             runs[key] = ArchivedRun(key[0], key[1], eps, robots, summary, finals, approximate,
                                     row.get("code") or code,
-                                    bool(int(capped)) if capped not in (None, "") else None)
+                                    bool(int(capped)) if capped not in (None, "") else None,
+                                    _float(row.get("holding_separation", "")))
     return rec, runs
 
 

@@ -10,6 +10,8 @@ them, experience size and number of regions.
 Per run and episode index i (over the run's robots): mean time per episode (Figs. 7.3, 8.12,
 8.22), mean reward per second of the episode (Figs. 7.4, 8.13, 8.23), share of objects per base
 (Figs. 8.14, 8.15, 8.20, 8.21) and goal-choice homogeneity G(X) (Eq. 8.31, 8.32; Fig. 8.18).
+Per learner at the end, from its strategy's experience: how well its regions separate holding an
+object from not (`holding_separation`, issue 17's "the distinction the task turns on").
 
 Choices where the thesis is silent: the reward of an episode is the value of the base reached
 (the collect reward of §8.6.1 belongs to the motivation layer of the learning robots and is
@@ -217,3 +219,32 @@ def run_totals(eps: Sequence[Episode], bases: Sequence[str], robots: Sequence[st
 
 def _mean(xs: Sequence[float]) -> float:
     return float(np.mean(xs)) if len(xs) else math.nan
+
+
+PURE_REGION = 0.9
+"""A region "separates" holding from not when at least this share of its experience is one of them."""
+
+
+def holding_dimension(drive: str, held_at_zero: bool) -> int | None:
+    """The observation's d_q, which is 0 exactly while the robot holds an object: Eq. 7.3's
+    (the push drive) with `held_observation = "zero"`, §8.6's (every other drive) always; None
+    where holding is not in the observation."""
+    if drive == "push":
+        return 2 if held_at_zero else None
+    return 0
+
+
+def holding_separation(observations: np.ndarray, labels: np.ndarray, dim: int,
+                       purity: float = PURE_REGION) -> float:
+    """Share of the experience (rows of `observations`, their regions `labels`) that lies in
+    regions at least `purity` holding (observation[dim] == 0) or at least `purity` not; nan for
+    an empty experience."""
+    obs = np.asarray(observations, dtype=float)
+    labels = np.asarray(labels)
+    if len(labels) == 0:
+        return math.nan
+    holding = obs[: len(labels), dim] == 0.0
+    _, inverse, counts = np.unique(labels, return_inverse=True, return_counts=True)
+    share = np.bincount(inverse, weights=holding) / counts
+    pure = (share >= purity - 1e-9) | (share <= 1.0 - purity + 1e-9)
+    return float(counts[pure].sum() / len(labels))

@@ -18,9 +18,12 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+
 from swarm import config as cfgmod
 from swarm.errors import ConfigError
 from swarm.experiment import archive, metrics, plots
+from swarm.experiment.recognition import knowledge_sections
 from swarm.experiment.runner import is_finished, run_path
 from swarm.experiment.stats import Comparison, Estimate, mean_ci, welch
 from swarm.rundir import SUMMARY, RunDir, read_jsonl
@@ -37,6 +40,8 @@ SCALARS = [
     ("drops", "grasps lost per run", "failures"),
     ("final_experience", "experience size at the end", "experience"),
     ("final_regions", "regions at the end", "regions"),
+    ("holding_separation", "experience in regions >= 90 % holding or >= 90 % not, at the end",
+     "regions"),
     ("final_merges", "merges of regions (simplification heuristic, §5.5.4)", "regions"),
     ("final_imitation_interactions", "interactions imported by imitation", "imitated"),
 ]
@@ -107,6 +112,7 @@ def collect(out: Path, archives: Sequence[Path] = (), only: Sequence[str] = ()) 
                             if key in st.get("extra", {})}
                     totals[f"final_{key}"] = (sum(last.values()) / len(last) if last
                                               else math.nan)
+                totals["holding_separation"] = _holding_separation(rd, sc)
                 # deliveries per robot from the world's events (summaries of one-process runs
                 # made before 2026-12-22 counted one short when the run ended on a delivery)
                 per_robot = dict.fromkeys(robots, 0)
@@ -130,11 +136,33 @@ def collect(out: Path, archives: Sequence[Path] = (), only: Sequence[str] = ()) 
     return data
 
 
+def _holding_separation(rd: Path, sc: cfgmod.Scenario) -> float:
+    """`metrics.holding_separation` of each learner's strategy at the end (its knowledge
+    checkpoint), the mean over learners; nan where holding is not in the observation."""
+    shares = []
+    if not RunDir(rd).knowledge_dir.is_dir():
+        return math.nan
+    for rid, strategies in knowledge_sections(rd, "strategies").items():
+        try:
+            robot = sc.robot(rid)
+        except ConfigError:
+            continue
+        dim = metrics.holding_dimension(sc.motivation.drive, robot.held_observation == "zero")
+        if dim is None or not strategies:
+            continue
+        s = strategies[0]
+        obs = np.asarray(s["experience"]["observations"], dtype=float).reshape(-1, s["obs_dim"])
+        shares.append(metrics.holding_separation(obs, np.asarray(s["labels"]), dim))
+    shares = [x for x in shares if not math.isnan(x)]
+    return sum(shares) / len(shares) if shares else math.nan
+
+
 def _archived_run(a: archive.ArchivedRun, rd: Path, rec: dict, bases: list[str],
                   values: dict[str, float]) -> dict:
     """A run of an archive in the shape of `collect`'s runs."""
     totals = metrics.run_totals(a.episodes, bases, a.robots, a.summary["sim_seconds"], values)
     totals.update({f"final_{k}": v for k, v in a.finals.items()})
+    totals["holding_separation"] = a.holding_separation
     per = a.summary["deliveries"]["per_robot"]
     short = a.capped if a.capped is not None else (
         rec.get("episodes") is not None and min(per.values(), default=0) < rec["episodes"])
@@ -207,6 +235,7 @@ def build(out: Path, archives: Sequence[Path] = (), only: Sequence[str] = ()) ->
         w = csv.writer(f)
         total_keys = ["deliveries", "reward", "reward_per_s", "late_reward_per_s",
                       "best_after_first", "best_first_ten", "mean_episode_time", "homogeneity", "drops",
+                      "holding_separation",
                       *[f"share_{b}" for b in all_bases]]
         # the columns after "log" let a later report count these runs (archive.py)
         run_keys = ["engine", "code", "capped", "robots", *archive.FINAL_COLUMNS]

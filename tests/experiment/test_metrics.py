@@ -2,9 +2,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
-from swarm.experiment.metrics import episodes, homogeneity, per_index, run_totals
+from swarm.experiment.metrics import (
+    episodes,
+    holding_dimension,
+    holding_separation,
+    homogeneity,
+    per_index,
+    run_totals,
+)
 
 VALUES = {"red": 20.0, "yellow": 20.0, "black": 10000.0}
 BASES = ["red", "yellow", "black"]
@@ -127,3 +135,16 @@ def test_late_time_per_episode_is_the_mean_of_episodes_25_to_30():
     assert totals["late_episode_time"] == pytest.approx(sum(range(25, 31)) / 6)
     short = run_totals(episodes(log[:20], VALUES, ["a"]), BASES, ["a"], t)
     assert math.isnan(short["late_episode_time"])
+
+
+def test_holding_separation_counts_the_experience_in_regions_of_one_kind():
+    # d_q (column 2) is 0 while holding; region 0: 10 holding, region 1: 9 free + 1 holding,
+    # region 2: 5 and 5 (mixed)
+    d_q = [0.0] * 10 + [1.0] * 9 + [0.0] + [0.0] * 5 + [2.0] * 5
+    obs = np.column_stack([np.ones(30), np.zeros(30), d_q, np.zeros(30)])
+    labels = np.array([0] * 10 + [1] * 10 + [2] * 10)
+    assert holding_separation(obs, labels, 2) == pytest.approx(20 / 30)
+    assert holding_separation(obs, np.zeros(30, dtype=int), 2) == 0.0  # one region: 15 of 30
+    assert math.isnan(holding_separation(obs[:0], labels[:0], 2))
+    assert holding_dimension("collect_deliver", False) == 0
+    assert holding_dimension("push", True) == 2 and holding_dimension("push", False) is None

@@ -124,6 +124,13 @@ def _three_base_runs(out: Path, seeds: tuple[int, ...]) -> None:
                 json.dumps({"id": r, "t": t, "extra": {"experience": 40.0 + seed + t,
                                                        "regions": regions, "merges": 0.0}}) + "\n"
                 for t, regions in ((5.0, 2.0), (55.0, 3.0)) for r in ("r1", "r2")))
+            # r1's strategy at the end: §8.6's observation, d_q = 0 while holding; region 0
+            # holding only, region 1 mixed (seed holding rows of 4): 4 of 4 + seed rows pure
+            obs = [[0.0, 1.0, 0.0]] * 4 + [[1.0, 1.0, 0.0]] * 4 + [[0.0, 1.0, 0.0]] * seed
+            (rd / "knowledge").mkdir()
+            (rd / "knowledge" / "r1.json").write_text(json.dumps({"robot": "r1", "controller": {
+                "strategies": [{"obs_dim": 3, "experience": {"observations": obs},
+                                "labels": [0] * 4 + [1] * (4 + seed)}]}}))
 
 
 def test_an_archive_pools_an_earlier_reports_runs(tmp_path):
@@ -143,6 +150,9 @@ def test_an_archive_pools_an_earlier_reports_runs(tmp_path):
         want, have = expected["conditions"][cond], got["conditions"][cond]
         assert (have["finished"], have["not_run"]) == (4, 0)
         assert have["metrics"] == want["metrics"]  # finals too: runs.csv carries them now
+        assert have["metrics"]["holding_separation"]["n"] == 4  # region 1 is mixed: 4 of 4 + seed
+        assert have["metrics"]["holding_separation"]["mean"] == pytest.approx(
+            sum(4 / (8 + s) for s in (1, 2, 3, 4)) / 4)
         assert have["per_episode"] == want["per_episode"]
     saved = [json.loads((d / "summary.json").read_text()) for d in (whole, rest)]
     assert saved[0]["comparisons"] == saved[1]["comparisons"]  # (NaN saved as null)
