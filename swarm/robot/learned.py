@@ -10,6 +10,11 @@ gripper is not one of them: the thesis' Pioneer pushes with a passive gripper, o
 that must close to hold, so a fixed reflex closes them while a free object sits between the
 jaws and keeps them closed while holding (our choice; it is morphology, not a learned skill, and
 it is the same test the hand-made approach skill uses).
+
+Which actions the strategy may start (`applicable`): with `skill.unperceived` other than "fail"
+not those whose bound features are missing from I_a, and with `skill.satisfied = "unavailable"`
+not those whose goal holds already (ours: as a hand-made skill fails where it does not apply;
+the thesis offers every action everywhere and lets the strategy learn where each is useless).
 """
 
 from __future__ import annotations

@@ -86,7 +86,10 @@ class SkillConfig(Params, key="skill"):
     the region mixes holding and not: measured on ctf1, learned_stall, seed 20, one region to
     the end, whose greedy "approach the object" (Q 0.21) held V for the holding states too; the
     self-loop "decrease angle(yellow)" (one step, nothing changes, Q = gamma^d V = 0.17) then
-    beat the carry "decrease distance(yellow)" (0.04) and was chosen 133 times, 19.5 a push."""
+    beat the carry "decrease distance(yellow)" (0.04) and was chosen 133 times, 19.5 a push.
+    At full size it does not pay (docs/results/ch7-round-rear): the recorded failures also raise
+    the failure rates that P_f reads, and exploration took 91-143 s of the late pushes in seeds
+    6 and 12 (56.5 s a push against 44.0 s without it, 11.4 regions against 4.25)."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance
@@ -119,7 +122,9 @@ class SkillConfig(Params, key="skill"):
     (learned_signal, seed 4, pushes 25-30): in a holding region whose greedy action was
     "decrease angle(yellow)", started with the base dead ahead it succeeded after its hold,
     15.5 times a push and 369 times in all (f = 0, so P_f hardly explored), while the carry
-    "decrease distance(yellow)" had been tried 5 times; 41 s of a 69-s push went to carries."""
+    "decrease distance(yellow)" had been tried 5 times; 41 s of a 69-s push went to carries.
+    All 20 seeds (docs/results/ch7-round-rear): 44.0 s a push over pushes 25-30 against 46.4 s,
+    14 of 20 seeds within 1.5x of manual against 10."""
     babble_seconds: float = param(120.0, lo=0.0, hi=36_000.0)
     """Pure motor babbling (random commands) at the start of exploration, seconds (ours)."""
     babble_hold: float = param(1.0, lo=0.05, hi=60.0)
