@@ -166,8 +166,9 @@ class MorphologyConfig(Params, key="robots.morphology"):
     chassis: tuple[float, float, float] = param((0.44, 0.38, 0.22))
     """Chassis length, width, height in metres (Pioneer2DX-like)."""
     rear: str = param("square", choices=("square", "round"))
-    """The chassis' back seen from above: "square" (the box) or "round" (a half disc of the
-    chassis' width about the wheel axle, as the Pioneer2DX's rounded back). A box flush along a
+    """The chassis' back seen from above: "square" (the box) or "round" (a cylinder of the
+    chassis' width about the wheel axle, as the Pioneer2DX's rounded back; see world/body.py
+    for its bulge into the mouth). A box flush along a
     wall cannot turn at all, its rear corner would swing into the wall, and only slides along it
     (measured: tests/world/test_body.py); a round back turns away from the wall."""
     mass: float = param(9.0, lo=0.5, hi=200.0)

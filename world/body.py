@@ -6,13 +6,16 @@ costs (NOTES.md):
 - base: the chassis box (length x width x height, `morphology.mass`) plus the two gripper jaws
   as fixed collision prongs on its front (for form "barb" with inward hooks at their tips; see
   `world.gripper`), all one compound shape. With `morphology.rear = "round"` the chassis is a
-  box from the wheel axle to the front and a half disc of the chassis' width about the axle
-  behind it (a cylinder), so that every point behind the axle stays within half the width of
-  it: turning on the spot, the axle's midpoint is the centre of rotation, and a box's rear
-  corner then swings out by up to its distance from the axle (0.33 m for the default chassis,
-  against 0.19 m to its side), which pins a box that lies flush along a wall (it can only
-  slide along it); the round back lets it turn away. The centre of mass stays at the chassis
-  centre in both;
+  box from the wheel axle to the front and a cylinder of the chassis' width about the axle, so
+  that every point behind the axle stays within half the width of it: turning on the spot, the
+  axle's midpoint is the centre of rotation, and a box's rear corner then swings out by up to
+  its distance from the axle (0.33 m for the default chassis, against 0.19 m to its side),
+  which pins a box that lies flush along a wall (it can only slide along it); the round back
+  lets it turn away. Where the chassis ahead of the axle is shorter than half its width (the
+  default: 0.167 m against 0.19 m) the cylinder's front bulges that much past the front face
+  into the mouth, 2.3 cm at the centre for the default chassis (an object is then seized 2.3 cm
+  less deep; ch7's grasps, docs/results/ch7-round-rear, lost none). The centre of mass stays at
+  the chassis centre in both;
 - links 0, 1: left and right driven wheels, revolute joints under PyBullet velocity motors.
   Their collision shape is a sphere (one contact point with the floor: stable and cheap), their
   visual a cylinder;
