@@ -132,21 +132,28 @@ def test_a_base_never_perceived_is_not_offered_while_another_is_known():
     assert "approach_black" in chosen("record", None)[0]
 
 
+def _learned_controller(skill: dict):
+    """A learned-skills controller with the skill options `skill` and two notified actions,
+    "decrease distance" of the object and of the red base."""
+    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
+
+    dist = Skill((ErrorFunction("distance", "decrease"),))
+    sc = config.from_dict({**config.to_dict(SC), "robots": [
+        {"id": "r1", "controller": "learning", "skills": "learned", "skill": skill}]})
+    c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+    c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
+    c.skills = c.learned.actions()
+    return sc, c
+
+
 def test_learned_actions_whose_object_is_held_are_not_offered_only_when_asked():
     """`skill.unperceived = "unavailable"`: holding, the action bound to the object (not in
     I_a) is masked and the base's is offered; not holding, nothing is masked; "fail" never
     masks."""
     from swarm.robot.preprocess import factored_perception
-    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
 
-    dist = Skill((ErrorFunction("distance", "decrease"),))
     for unperceived, held_mask in (("unavailable", [False, True]), ("fail", None)):
-        sc = config.from_dict({**config.to_dict(SC), "robots": [
-            {"id": "r1", "controller": "learning", "skills": "learned",
-             "skill": {"unperceived": unperceived}}]})
-        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
-        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
-        c.skills = c.learned.actions()
+        sc, c = _learned_controller({"unperceived": unperceived})
         for holding, expected in ((False, None), (True, held_mask)):
             p = perc(1, "holding" if holding else "open", holding=0 if holding else -1)
             c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
@@ -159,16 +166,9 @@ def test_signal_records_the_greedy_action_that_cannot_start_as_failed():
     object) is not offered, and the strategy records it as tried and failed in one control
     period, from and to the same observation; "unavailable" records nothing."""
     from swarm.robot.preprocess import factored_perception
-    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
 
-    dist = Skill((ErrorFunction("distance", "decrease"),))
     for unperceived, recorded in (("signal", 1), ("unavailable", 0)):
-        sc = config.from_dict({**config.to_dict(SC), "robots": [
-            {"id": "r1", "controller": "learning", "skills": "learned",
-             "skill": {"unperceived": unperceived}}]})
-        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
-        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
-        c.skills = c.learned.actions()
+        sc, c = _learned_controller({"unperceived": unperceived})
         strategy = c.strategies[0]
         strategy.add_actions(2)
         p = perc(1, "holding", holding=0)
@@ -189,16 +189,9 @@ def test_satisfied_unavailable_masks_the_actions_whose_goal_holds_already():
     """`skill.satisfied = "unavailable"`: with the object at its nearest, "decrease distance
     (object)" is not offered and "decrease distance(red)" is; "hold" offers both."""
     from swarm.robot.preprocess import factored_perception
-    from swarm.skill.functions import BoundSkill, ErrorFunction, Skill
 
-    dist = Skill((ErrorFunction("distance", "decrease"),))
     for satisfied, expected in (("unavailable", [False, True]), ("hold", None)):
-        sc = config.from_dict({**config.to_dict(SC), "robots": [
-            {"id": "r1", "controller": "learning", "skills": "learned",
-             "skill": {"satisfied": satisfied}}]})
-        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
-        c.learned.layer.actions += [BoundSkill(dist, ("object",)), BoundSkill(dist, ("red",))]
-        c.skills = c.learned.actions()
+        sc, c = _learned_controller({"satisfied": satisfied})
         p = perc(1)
         c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
         d_obj, d_red = c.learned.percept[("object", "distance")], c.learned.percept[("red", "distance")]
