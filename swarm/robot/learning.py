@@ -307,21 +307,23 @@ class LearningController:
 
     def _choose(self, strategy: Strategy, p: Perception) -> int:
         """The next action at p among the available ones; with `skill.unperceived = "signal"`
-        a greedy action that cannot start is first recorded as tried and failed in one control
-        period (`SkillConfig.unperceived`)."""
+        (or "evidence": as a masked row) a greedy action that cannot start is first recorded as
+        tried and failed in one control period (`SkillConfig.unperceived`)."""
         o = self.observation(p)
         available = self._available()
-        if available is not None and self.robot.skill.unperceived == "signal":
+        mode = self.robot.skill.unperceived
+        if available is not None and mode in ("signal", "evidence"):
             greedy = strategy.greedy_action(o)
             if not available[greedy]:
-                strategy.observe(o, (0.0, 0.0), self.period, True, action=greedy, rng=self.rng)
+                strategy.observe(o, (0.0, 0.0), self.period, True, action=greedy, rng=self.rng,
+                                 masked=mode == "evidence")
         return strategy.act(o, self.rng, available)
 
     def _available(self) -> np.ndarray | None:
         """The skills the strategy may choose now (`unseen_target`, config.py): None = all; with
         "unavailable" not the approaches to bases never perceived, unless no base is known at
         all (then a blind approach is the only search for one). Learned skills: with
-        `skill.unperceived = "unavailable"` or "signal" not the actions whose bound features are not
+        `skill.unperceived` other than "fail" not the actions whose bound features are not
         perceived now, and with `skill.satisfied = "unavailable"` not those whose goal holds
         already, unless none is left (then every action, as before)."""
         if self.learned is not None:

@@ -70,7 +70,7 @@ class SkillConfig(Params, key="skill"):
     (ours) the held object at the optimum of its features (the thesis' ball stays in view in its
     passive gripper, as near as it comes): the grasp is the approach's success. Only for runs
     started with the gripper empty; the models never learn from it."""
-    unperceived: str = param("fail", choices=("fail", "unavailable", "signal"))
+    unperceived: str = param("fail", choices=("fail", "unavailable", "signal", "evidence"))
     """An action whose bound features are not perceived when the strategy decides (the object
     it is bound to is in the jaws, out of view or gone): "fail" (so far) it may be chosen and
     fails at once, a failure the strategy records from that state; "unavailable" (ours, as
@@ -89,7 +89,10 @@ class SkillConfig(Params, key="skill"):
     beat the carry "decrease distance(yellow)" (0.04) and was chosen 133 times, 19.5 a push.
     At full size it does not pay (docs/results/ch7-round-rear): the recorded failures also raise
     the failure rates that P_f reads, and exploration took 91-143 s of the late pushes in seeds
-    6 and 12 (56.5 s a push against 44.0 s without it, 11.4 regions against 4.25)."""
+    6 and 12 (56.5 s a push against 44.0 s without it, 11.4 regions against 4.25).
+    "evidence" (ours) is "signal" whose recorded failures P_f does not read: they are stored as
+    masked rows (swarm/strategy/experience.py), which the heuristics, the statistics and the
+    values see as any other row, while P_f's failure rate counts the executed traces only."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance

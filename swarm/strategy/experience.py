@@ -19,6 +19,9 @@ Departures and choices:
   Eq. 5.11, not as mu: theta_R belongs to the motivation layer, and imitation (Eq. 8.29) hands in
   reconstructed rewards in the same form. rho is a rate (per second); r is received once.
 - theta_M counts rows (observations), pending and final ones included.
+- Beyond the thesis: a row may be *masked*, an action recorded as tried and failed that the robot
+  could not start (`skill.unperceived = "evidence"`, robot/learning.py). It counts as every other
+  row, except that P_f's failure rate (Strategy.act) reads only the executed rows.
 - Storage is a set of numpy arrays used as a queue: appends are amortised O(1) (doubling, or
   shifting the live rows down once half the buffer is dead), drops are O(1).
 """
@@ -85,6 +88,7 @@ class Experience:
         self._r = np.zeros(cap)
         self._rho = np.zeros(cap)
         self._fail = np.zeros(cap, dtype=bool)
+        self._masked = np.zeros(cap, dtype=bool)
         self._ep = np.zeros(cap, dtype=np.int64)
 
     # -- size and ids -------------------------------------------------------------------------
@@ -147,8 +151,9 @@ class Experience:
         return self._push(observation)
 
     def record(self, action: int, duration: float, reward: float, reward_rate: float,
-               failed: bool, observation: np.ndarray) -> tuple[int, int]:
-        """Fill the pending row's outcome and append the observation it led to.
+               failed: bool, observation: np.ndarray, masked: bool = False) -> tuple[int, int]:
+        """Fill the pending row's outcome and append the observation it led to (`masked`: the
+        action was not executed, only recorded as failed; module docstring).
 
         Returns (id of the completed row, id of the new pending row)."""
         if self._open is None or self._episodes[self._open][2] < self._episodes[self._open][1]:
@@ -158,6 +163,7 @@ class Experience:
         k = self._hi - 1
         self._act[k], self._dur[k] = action, duration
         self._r[k], self._rho[k], self._fail[k] = reward, reward_rate, failed
+        self._masked[k] = masked
         return self._base + k, self._push(observation)
 
     def add_episode(self, observations: np.ndarray, actions: np.ndarray, durations: np.ndarray,
@@ -192,6 +198,7 @@ class Experience:
         k = self._hi
         self._obs[k] = observation
         self._act[k], self._dur[k], self._r[k], self._rho[k], self._fail[k] = NO_ACTION, 0, 0, 0, False
+        self._masked[k] = False
         self._ep[k] = self._open
         self._hi += 1
         self._episodes[self._open][2] = self._base + k
@@ -199,10 +206,10 @@ class Experience:
 
     def _grow(self) -> None:
         n, cap = len(self), len(self._act)
-        old = (self._obs, self._act, self._dur, self._r, self._rho, self._fail, self._ep)
+        old = (self._obs, self._act, self._dur, self._r, self._rho, self._fail, self._masked, self._ep)
         if self._lo < cap // 2:
             self._alloc(2 * cap)
-        new = (self._obs, self._act, self._dur, self._r, self._rho, self._fail, self._ep)
+        new = (self._obs, self._act, self._dur, self._r, self._rho, self._fail, self._masked, self._ep)
         for o, w in zip(old, new):
             w[:n] = o[self._lo:self._hi]
         self._base += self._lo
@@ -246,6 +253,10 @@ class Experience:
         k = self._rows(ids)
         return self._dur[k], self._r[k], self._rho[k], self._fail[k]
 
+    def masked(self, ids: np.ndarray) -> np.ndarray:
+        """Whether these rows were recorded without being executed (module docstring)."""
+        return self._masked[self._rows(ids)]
+
     def episode_of(self, ids: np.ndarray) -> np.ndarray:
         """Episode id of these rows."""
         return self._ep[self._rows(ids)]
@@ -285,6 +296,7 @@ class Experience:
             "durations": self._dur[sl].tolist(), "rewards": self._r[sl].tolist(),
             "reward_rates": self._rho[sl].tolist(), "failures": self._fail[sl].tolist(),
             "episode_of": self._ep[sl].tolist(),
+            **({"masked": self._masked[sl].tolist()} if self._masked[sl].any() else {}),
             "episodes": [[e, s, f, last] for e, (s, f, last) in self._episodes.items()],
             "next_episode": self._next_episode, "open": self._open,
         }
@@ -300,6 +312,8 @@ class Experience:
         exp._act[:n] = data["actions"]
         exp._dur[:n], exp._r[:n], exp._rho[:n] = data["durations"], data["rewards"], data["reward_rates"]
         exp._fail[:n], exp._ep[:n] = data["failures"], data["episode_of"]
+        if "masked" in data:
+            exp._masked[:n] = data["masked"]
         exp._episodes = {int(e): [s, int(f), int(last)] for e, s, f, last in data["episodes"]}
         exp._next_episode, exp._open = int(data["next_episode"]), data["open"]
         return exp

@@ -58,12 +58,13 @@ class RegionModel:
         return region
 
     def record(self, action: int, duration: float, reward: float, reward_rate: float,
-               failed: bool, observation: np.ndarray) -> tuple[int, int]:
-        """The pending observation's action ended in `observation`: store and count it.
+               failed: bool, observation: np.ndarray, masked: bool = False) -> tuple[int, int]:
+        """The pending observation's action ended in `observation`: store and count it
+        (`masked`: recorded without being executed, experience.py).
 
         Returns (s, s'), the regions of the transition."""
         src, dst = self.experience.record(action, duration, reward, reward_rate, failed,
-                                          observation)
+                                          observation, masked)
         s = self.abstraction.region_of(src)
         s2 = self._insert(dst, observation)
         self.smdp.add(s, action, s2, duration, reward, reward_rate, failed)
@@ -128,6 +129,15 @@ class RegionModel:
         d, r, rho, f = self.experience.outcomes(ids)
         return (self.abstraction.regions_of(ids), self.experience.actions(ids),
                 self.abstraction.regions_of(ids + 1), d, r, rho, f)
+
+    def executed_failure_rate(self, region: int, action: int) -> float:
+        """f of `action` in `region` over the executed traces only (masked rows left out,
+        experience.py); 0 if it was never executed there."""
+        ids = self.traces(region, action)
+        executed = ~self.experience.masked(ids)
+        if not executed.any():
+            return 0.0
+        return float(self.experience.outcomes(ids[executed])[3].mean())
 
     def _count(self, ids: np.ndarray) -> None:
         self.smdp.add_many(*self.transitions(ids))

@@ -74,6 +74,8 @@ class Strategy:
         self.last_change: str | None = None
         self.rejected = 0
         """Split proposals that the observations did not support (`supported_groups`)."""
+        self._masked_seen = False
+        """Whether a masked row was recorded (then P_f reads the executed traces only)."""
 
     @property
     def n_actions(self) -> int:
@@ -91,13 +93,15 @@ class Strategy:
     # -- experience ---------------------------------------------------------------------------
     def observe(self, observation: np.ndarray, reward_split: tuple[float, float] = (0.0, 0.0),
                 duration: float = 0.0, failed: bool = False, action: int | None = None,
-                rng: np.random.Generator | None = None) -> int:
+                rng: np.random.Generator | None = None, masked: bool = False) -> int:
         """Record one interaction ending in `observation` (Eq. 5.1); returns xi(observation).
 
         With `action=None` a new own episode starts at `observation` (the other arguments are
         ignored); otherwise `action` was executed from the previous observation for `duration`
         seconds, earned the reward split (r, rho) of Eq. 5.11 and `failed` or not. `rng` seeds
-        the clustering of the heuristics."""
+        the clustering of the heuristics. `masked`: the action could not start and is recorded
+        as tried (`failed`) for the heuristics, but P_f's failure rate (`act`) leaves it out
+        (experience.py)."""
         o = self._check_observation(observation)
         if action is None:
             self.model.start(o)
@@ -112,7 +116,8 @@ class Strategy:
                 raise StrategyError("no episode is open: call observe(o) without an action first")
             if self.model.experience.open_episode is None:  # an import closed our episode
                 self.model.start(self._pending)
-            s, _ = self.model.record(a, d, r, rho, bool(failed), o)
+            s, _ = self.model.record(a, d, r, rho, bool(failed), o, bool(masked))
+            self._masked_seen |= bool(masked)
             self._adapt(s, rng, a)
         self.model.sweep()
         self._pending = o
@@ -240,7 +245,8 @@ class Strategy:
             q = self.model.sweeping.q_values(s)[cand]
             ties = cand[q >= q.max() - self.config.tie_tolerance]
         greedy = int(ties[0] if len(ties) == 1 else ties[rng.integers(len(ties))])
-        f = self.model.smdp.failure_rate(s, greedy)
+        f = (self.model.executed_failure_rate(s, greedy) if self._masked_seen
+             else self.model.smdp.failure_rate(s, greedy))
         eps = decayed_epsilon(self.config.epsilon, self.model.smdp.n_s(s), self.config.epsilon_visits)
         n_choices = self.n_actions if cand is None else len(cand)
         self._explore_p = 1.0 - greedy_probability(f, eps) if n_choices > 1 else 0.0
@@ -324,6 +330,7 @@ class Strategy:
         m.splits, m.merges, m.sweeping.backups = c["splits"], c["merges"], c["backups"]
         st._acts, st._explored = c["acts"], c["explored"]
         st.rejected = int(c.get("rejected", 0))
+        st._masked_seen = bool(len(ids) and m.experience.masked(ids).any())
         if data["pending"] is not None:
             st._pending = np.asarray(data["pending"], dtype=float)
             if m.experience.last_id is not None and m.experience.open_episode is not None:

@@ -164,10 +164,11 @@ def test_learned_actions_whose_object_is_held_are_not_offered_only_when_asked():
 def test_signal_records_the_greedy_action_that_cannot_start_as_failed():
     """`skill.unperceived = "signal"`: holding, the region's greedy action (bound to the held
     object) is not offered, and the strategy records it as tried and failed in one control
-    period, from and to the same observation; "unavailable" records nothing."""
+    period, from and to the same observation; "evidence" the same as a masked row; "unavailable"
+    records nothing."""
     from swarm.robot.preprocess import factored_perception
 
-    for unperceived, recorded in (("signal", 1), ("unavailable", 0)):
+    for unperceived, recorded in (("signal", 1), ("evidence", 1), ("unavailable", 0)):
         sc, c = _learned_controller({"unperceived": unperceived})
         strategy = c.strategies[0]
         strategy.add_actions(2)
@@ -183,6 +184,7 @@ def test_signal_records_the_greedy_action_that_cannot_start_as_failed():
             d, r, _, failed = exp.outcomes(ids)
             assert exp.actions(ids).tolist() == [0] and failed.tolist() == [True]
             assert np.allclose(d, [sc.world.control_period]) and r.tolist() == [0.0]
+            assert exp.masked(ids).tolist() == [unperceived == "evidence"]
 
 
 def test_satisfied_unavailable_masks_the_actions_whose_goal_holds_already():

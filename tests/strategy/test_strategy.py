@@ -123,6 +123,30 @@ def test_exploration_follows_the_failure_rate():
     assert s.status()["exploration_rate"] == pytest.approx(0.9)
 
 
+def test_masked_failures_feed_the_heuristics_but_not_p_f():
+    """Failures recorded as masked rows (the action could not start) count for the failure
+    rate the heuristics read, but P_f reads the executed traces only: an action that never
+    failed when executed is exploited at 1 - epsilon. The flag survives a checkpoint."""
+    rng = np.random.default_rng(0)
+    o = np.array([0.0])
+    rates = {}
+    for masked in (False, True):
+        s = Strategy(1, 3, StrategyConfig(heuristics=(), epsilon=0.1, epsilon_visits=None))
+        s.observe(o)
+        for k in range(40):  # action 2 is the best; it fails half the time, when it cannot start
+            failed = k % 2 == 1
+            s.observe(o, (0.0, 0.0) if failed else (1.0, 0.0), 1.0, failed, 2, rng,
+                      masked=masked and failed)
+        assert s.greedy_action(o) == 2
+        assert s.model.smdp.failure_rate(s.region(o), 2) == pytest.approx(0.5)
+        rates[masked] = np.mean(np.array([s.act(o, rng) for _ in range(4000)]) == 2)
+        back = Strategy.from_dict(json.loads(json.dumps(s.to_dict())))
+        assert back.model.experience.masked(back.model.experience.ids()).sum() == 20 * masked
+        assert back._masked_seen == masked
+    assert rates[False] == pytest.approx(0.5, abs=0.03)  # P_f(f = 1/2)
+    assert rates[True] == pytest.approx(0.9, abs=0.02)  # P_f(f = 0) = 1 - epsilon
+
+
 def test_only_available_actions_are_chosen_greedy_or_exploring():
     rng = np.random.default_rng(0)
     s = Strategy(1, 4, StrategyConfig(heuristics=(), epsilon=0.2, epsilon_visits=None))
