@@ -307,14 +307,16 @@ class LearningController:
 
     def _choose(self, strategy: Strategy, p: Perception) -> int:
         """The next action at p among the available ones; with `skill.unperceived = "signal"`
-        (or "evidence": as a masked row) a greedy action that cannot start is first recorded as
-        tried and failed in one control period (`SkillConfig.unperceived`)."""
+        (or "evidence": as a masked row, by `skill.evidence_of` only where its features are not
+        perceived) a greedy action that cannot start is first recorded as tried and failed in
+        one control period (`SkillConfig.unperceived`)."""
         o = self.observation(p)
         available = self._available()
         mode = self.robot.skill.unperceived
         if available is not None and mode in ("signal", "evidence"):
             greedy = strategy.greedy_action(o)
-            if not available[greedy]:
+            if not available[greedy] and (mode == "signal" or self.robot.skill.evidence_of == "masked"
+                                          or not self.learned.perceived()[greedy]):
                 strategy.observe(o, (0.0, 0.0), self.period, True, action=greedy, rng=self.rng,
                                  masked=mode == "evidence")
         return strategy.act(o, self.rng, available)

@@ -93,6 +93,14 @@ class SkillConfig(Params, key="skill"):
     "evidence" (ours) is "signal" whose recorded failures P_f does not read: they are stored as
     masked rows (swarm/strategy/experience.py), which the heuristics, the statistics and the
     values see as any other row, while P_f's failure rate counts the executed traces only."""
+    evidence_of: str = param("unperceived", choices=("unperceived", "masked"))
+    """Which greedy actions that cannot start `unperceived = "evidence"` records: "unperceived"
+    (ours) those whose bound features are not perceived (an action bound to the held object,
+    the distinction a learner must find), "masked" every masked one, also those masked because
+    their goal holds already (`satisfied`). Measured with "masked" (ch7_round_rear,
+    learned_evidence at c010baf, seed 9): 160 of the 687 rows were masked, most of them in
+    regions without a holding state, and the failure heuristic split on them to 30 regions of
+    about 23 rows each (112 s a push)."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance

@@ -201,3 +201,26 @@ def test_satisfied_unavailable_masks_the_actions_whose_goal_holds_already():
             c.learned.layer.extremes.update({("object", "distance"): d_o, ("red", "distance"): d_r})
         mask = c._available()
         assert (None if mask is None else mask.tolist()) == expected
+
+
+def test_evidence_records_only_the_unperceived_greedy_action_unless_asked():
+    """`skill.unperceived = "evidence"`: a greedy action masked because its goal holds already
+    (`satisfied = "unavailable"`) is recorded only with `evidence_of = "masked"`."""
+    from swarm.robot.preprocess import factored_perception
+
+    for evidence_of, recorded in (("unperceived", 0), ("masked", 1)):
+        sc, c = _learned_controller({"unperceived": "evidence", "satisfied": "unavailable",
+                                     "evidence_of": evidence_of})
+        strategy = c.strategies[0]
+        strategy.add_actions(2)
+        p = perc(1)
+        c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
+        d_obj, d_red = c.learned.percept[("object", "distance")], c.learned.percept[("red", "distance")]
+        for d_o, d_r in ((d_obj, 0.1), (d_obj + 3.0, d_red + 3.0)):
+            c.learned.layer.extremes.update({("object", "distance"): d_o, ("red", "distance"): d_r})
+        strategy.observe(c.observation(p))
+        assert c._available().tolist() == [False, True] and c.learned.perceived().tolist() == [True, True]
+        assert c._choose(strategy, p) == 1
+        exp = strategy.model.experience
+        ids = exp.ids()[:-1]
+        assert len(ids) == recorded and exp.masked(ids).tolist() == [True] * recorded
