@@ -308,16 +308,24 @@ class LearningController:
     def _choose(self, strategy: Strategy, p: Perception) -> int:
         """The next action at p among the available ones; with `skill.unperceived = "signal"`
         (or "evidence": as a masked row, by `skill.evidence_of` only where its features are not
-        perceived) a greedy action that cannot start is first recorded as tried and failed in
-        one control period (`SkillConfig.unperceived`)."""
+        perceived, or the best unperceived action whether greedy or not) a greedy action that
+        cannot start is first recorded as tried and failed in one control period
+        (`SkillConfig.unperceived`)."""
         o = self.observation(p)
         available = self._available()
         mode = self.robot.skill.unperceived
         if available is not None and mode in ("signal", "evidence"):
-            greedy = strategy.greedy_action(o)
-            if not available[greedy] and (mode == "signal" or self.robot.skill.evidence_of == "masked"
-                                          or not self.learned.perceived()[greedy]):
-                strategy.observe(o, (0.0, 0.0), self.period, True, action=greedy, rng=self.rng,
+            of = self.robot.skill.evidence_of
+            if mode == "evidence" and of == "best":
+                unseen = ~self.learned.perceived()
+                q = strategy.q_values(o)
+                tried = int(np.flatnonzero(unseen)[np.argmax(q[unseen])]) if unseen.any() else None
+            else:
+                greedy = strategy.greedy_action(o)
+                tried = greedy if not available[greedy] and (
+                    mode == "signal" or of == "masked" or not self.learned.perceived()[greedy]) else None
+            if tried is not None:
+                strategy.observe(o, (0.0, 0.0), self.period, True, action=tried, rng=self.rng,
                                  masked=mode == "evidence")
         return strategy.act(o, self.rng, available)
 

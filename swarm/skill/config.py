@@ -92,15 +92,23 @@ class SkillConfig(Params, key="skill"):
     6 and 12 (56.5 s a push against 44.0 s without it, 11.4 regions against 4.25).
     "evidence" (ours) is "signal" whose recorded failures P_f does not read: they are stored as
     masked rows (swarm/strategy/experience.py), which the heuristics, the statistics and the
-    values see as any other row, while P_f's failure rate counts the executed traces only."""
-    evidence_of: str = param("unperceived", choices=("unperceived", "masked"))
+    values see as any other row, while P_f's failure rate counts the executed traces only.
+    All 20 seeds (docs/results/ch7-round-rear, `learned_evidence_held`): 45.8 s [38.1, 53.6] a
+    push over pushes 25-30, median 43.6 s, 14 of 20 within 1.5x of manual, 5.9 regions, 0.64 of
+    the experience in regions of one kind (holding or not), against 44.0 s, 14 of 20, 4.25 and
+    0.54 with "unavailable"."""
+    evidence_of: str = param("unperceived", choices=("unperceived", "masked", "best"))
     """Which greedy actions that cannot start `unperceived = "evidence"` records: "unperceived"
     (ours) those whose bound features are not perceived (an action bound to the held object,
     the distinction a learner must find), "masked" every masked one, also those masked because
     their goal holds already (`satisfied`). Measured with "masked" (ch7_round_rear,
     learned_evidence at c010baf, seed 9): 160 of the 687 rows were masked, most of them in
     regions without a holding state, and the failure heuristic split on them to 30 regions of
-    about 23 rows each (112 s a push)."""
+    about 23 rows each (112 s a push); all 20 seeds 56.7 s a push, 11 of 20, 15.3 regions.
+    "best" (ours): at every decision the unperceived action of highest Q, greedy or not, so that
+    a region whose greedy action can start holding and not (ch7, seed 17: "decrease
+    angle(yellow)" in a region 8 % holding) still shows that the held object's actions fail
+    there."""
     success: str = param("sum", choices=("sum", "each"))
     """When a running skill has succeeded. "sum": W <= C_s (Eq. 6.5, the thesis). "each" (ours):
     every error function at or below its own share of C_s, so that one feature's tolerance

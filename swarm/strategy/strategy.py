@@ -210,6 +210,12 @@ class Strategy:
         s = self.region(observation)
         return 0 if s is None else self.model.sweeping.greedy(s)
 
+    def q_values(self, observation: np.ndarray) -> np.ndarray:
+        """Q(xi(o), a) for every action, Eq. 5.15 (initial_q before any experience)."""
+        s = self.region(observation)
+        return (np.full(self.n_actions, self.config.initial_q) if s is None
+                else self.model.sweeping.q_values(s))
+
     def value(self, observation: np.ndarray) -> float:
         """V(xi(o)), Eq. 5.15."""
         s = self.region(observation)

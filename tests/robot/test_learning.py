@@ -224,3 +224,25 @@ def test_evidence_records_only_the_unperceived_greedy_action_unless_asked():
         exp = strategy.model.experience
         ids = exp.ids()[:-1]
         assert len(ids) == recorded and exp.masked(ids).tolist() == [True] * recorded
+
+
+def test_evidence_of_best_records_the_best_unperceived_action_even_when_not_greedy():
+    """`skill.evidence_of = "best"`: holding, the action bound to the held object is recorded as
+    a masked failure although the greedy action (the base's) can start."""
+    from swarm.robot.preprocess import factored_perception
+
+    sc, c = _learned_controller({"unperceived": "evidence", "evidence_of": "best"})
+    strategy = c.strategies[0]
+    strategy.add_actions(2)
+    p = perc(1, "holding", holding=0)
+    c.learned.percept = factored_perception(p, sc.robots[0].skill.features)
+    o = c.observation(p)
+    strategy.observe(o)
+    strategy.observe(o, (5.0, 0.0), 1.0, False, action=1, rng=c.rng)  # the base's action pays
+    assert strategy.greedy_action(o) == 1 and c.learned.perceived().tolist() == [False, True]
+    n = len(strategy.model.experience)
+    c._choose(strategy, p)
+    exp = strategy.model.experience
+    assert len(exp) == n + 1
+    last = exp.ids()[-2]
+    assert exp.actions([last]).tolist() == [0] and exp.masked([last]).tolist() == [True]
