@@ -41,7 +41,12 @@ class StrategyConfig(Params, key="strategy"):
     """Q of an (s, a) never tried and V of a region with no experience; 0 = "nothing expected" (ours)."""
     untried_q: str = _p("elsewhere", choices=("initial", "elsewhere"))
     """Q of an action never tried in a region: "initial" = initial_q (the neutral reading),
-    "elsewhere" = its highest Q in a region where it was tried (ours; sweeping.py)."""
+    "elsewhere" = its highest Q in a region where it was tried (ours; sweeping.py). Measured
+    against it on ctf1 (ch7_round_rear, learned_evidence_held, seed 13, 109 s a push): a small
+    free region at the base (7 rows) took V 121.5 from the prior of an action it had not tried,
+    the Q that action has where the robot holds an object; a chance of 1-2 % a second of
+    dithering into it outvalued a sure 25-s approach to the object (e^(-0.1 x 25) = 0.08), and
+    the robot turned on the spot at the base 40 times a push. With "initial" that seed takes 34 s."""
     max_backups: int = _p(20, lo=1, integer=True)
     """Bellman backups of prioritized sweeping per strategy step (ours; Moore & Atkeson use a few)."""
     sweep_tolerance: float = _p(1e-6, lo=0.0)
