@@ -119,6 +119,14 @@ class SkillConfig(Params, key="skill"):
     (farther from its goal than ever seen) may still bring the error down (see layer.py)."""
     skill_time_limit: float = param(30.0, lo=0.1, hi=3600.0)
     """Simulated seconds after which a running skill fails (ours)."""
+    run_time_limit: float | None = param(None, lo=0.1, hi=3600.0)
+    """Simulated seconds after which an action the strategy requested fails (ours); None =
+    `skill_time_limit`, which also bounds the training attempts. Measured on ctf1
+    (ch7_round_rear, learned_evidence_best, seeds 7 and 15, push 28: 114 and 133 s): the
+    approach to an object 4.8-5.6 m away drove at the body's top speed, 0.2 m/s, and was cut at
+    30 s 0.36-0.55 m short of it, and a 5.4-m carry likewise; the stall rule (`stall_seconds`)
+    already ends the runs that stop closing in. The hand-made skills stop at 180 s
+    (swarm/robot/skills.py), after the same finding with a 60-s limit on ctf3."""
     stall_seconds: float | None = param(None, lo=0.1, hi=3600.0)
     """A requested skill whose W has not fallen below its best so far by the tolerance's share of
     its features' ranges for this long fails (ours; None: only success, abort and the time

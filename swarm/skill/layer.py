@@ -353,7 +353,9 @@ class SkillLayer:
         run = self._running
         if run is None:
             raise RuntimeError("execute() before start()")
-        outcome = run.status(percept, t, self.config.skill_time_limit)
+        c = self.config
+        limit = c.skill_time_limit if c.run_time_limit is None else c.run_time_limit
+        outcome = run.status(percept, t, limit)
         if outcome != RUNNING:  # the run stays: asked again, it answers again (as a manual skill)
             return self._set(np.zeros(self.n_actuators)), outcome
         if not self._due:

@@ -146,6 +146,23 @@ def test_a_run_that_stops_making_progress_fails_after_stall_seconds():
         assert statuses[:5] == [RUNNING] * 5 and statuses[-1] == last
 
 
+def test_run_time_limit_bounds_the_requested_runs_instead_of_the_skill_time_limit():
+    """A requested run that keeps closing in fails at `skill_time_limit` (30 s), or with
+    `run_time_limit` (60 s) runs on past it and fails after that."""
+    def status_at(t, run_limit):
+        layer = SkillLayer(SkillConfig(skill_time_limit=30.0, run_time_limit=run_limit))
+        skill = next(s for s in layer.manager.candidates if s.name == "decrease distance")
+        layer.actions.append(layer.manager.bind(skill, ["object"])[0])
+        for d in (0.3, 9.0):
+            layer.extremes.update({("object", "distance"): d})
+        layer.exploit()
+        layer.start(0, {("object", "distance"): 8.0}, 0.0)
+        return layer.execute({("object", "distance"): 8.0 - 0.1 * t}, t)[1]
+
+    assert status_at(29.0, None) == RUNNING and status_at(31.0, None) == FAILURE
+    assert status_at(31.0, 60.0) == RUNNING and status_at(61.0, 60.0) == FAILURE
+
+
 def test_satisfied_tells_the_actions_whose_goal_holds_already():
     """An action's goal holds when every error is at its success level (the nearest distance
     seen plus the tolerance's share); unperceived or uncalibrated actions are not satisfied."""
