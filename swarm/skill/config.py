@@ -126,7 +126,10 @@ class SkillConfig(Params, key="skill"):
     approach to an object 4.8-5.6 m away drove at the body's top speed, 0.2 m/s, and was cut at
     30 s 0.36-0.55 m short of it, and a 5.4-m carry likewise; the stall rule (`stall_seconds`)
     already ends the runs that stop closing in. The hand-made skills stop at 180 s
-    (swarm/robot/skills.py), after the same finding with a 60-s limit on ctf3."""
+    (swarm/robot/skills.py), after the same finding with a 60-s limit on ctf3. All 20 seeds
+    with 180 s (docs/results/ch7-round-rear, learned_run_limit): 45.4 s a push, 15 of 20 within
+    1.5x of manual's mean (43.2 s and 14 of 20 with 30 s); explored runs whose goals exclude
+    each other now run on too (seeds 11 and 13: 92 and 86 s)."""
     stall_seconds: float | None = param(None, lo=0.1, hi=3600.0)
     """A requested skill whose W has not fallen below its best so far by the tolerance's share of
     its features' ranges for this long fails (ours; None: only success, abort and the time
