@@ -215,3 +215,28 @@ def test_robot_too_big_for_its_arena(tmp_path):
     cfg = tmp_path / "tiny.toml"
     cfg.write_text('[world.arena]\nsize = [0.6, 0.6]\n[[robots]]\nid = "r1"\n')
     one_line_error(runner.invoke(app, ["up", str(cfg)]), "does not fit an arena of 0.6 x 0.6 m")
+
+
+def test_a_signal_during_the_stop_it_asked_for_does_not_stop_again():
+    """`_stop_on_signals`: SIGTERM arriving again while `stop` runs (a child gets PR_SET_PDEATHSIG
+    once per exiting parent thread) returns at once instead of re-entering `stop`, whose
+    `Event.set` would wait for the lock its interrupted call holds."""
+    import signal
+
+    from swarm.cli.process import _stop_on_signals
+
+    calls = []
+
+    def stop():
+        calls.append(1)
+        if len(calls) == 1:
+            signal.raise_signal(signal.SIGTERM)  # handled before stop() returns
+
+    old = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
+    try:
+        _stop_on_signals(stop)
+        signal.raise_signal(signal.SIGTERM)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    assert calls == [1]

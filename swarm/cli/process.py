@@ -42,7 +42,18 @@ def _process_logging(name: str) -> None:
 
 
 def _stop_on_signals(stop) -> None:
+    """SIGTERM and SIGINT call `stop` once. A supervised child can get SIGTERM several times in a
+    row (PR_SET_PDEATHSIG is sent again each time its parent thread exits while the supervisor's
+    threads die one by one), and a second handler run inside the first one's `Event.set` waited
+    for the lock the first held, forever: seen as `swarm robot` and `swarm world` still running
+    after their supervisor's SIGKILL (tests/integration/test_faults.py), their stacks three
+    nested handlers deep in `Event.set`."""
+    fired = []
+
     def handler(signum, frame):
+        if fired:
+            return
+        fired.append(signum)
         stop()
 
     signal.signal(signal.SIGTERM, handler)
