@@ -316,14 +316,17 @@ class LearningController:
         mode = self.robot.skill.unperceived
         if available is not None and mode in ("signal", "evidence"):
             of = self.robot.skill.evidence_of
+            # hand-made skills have no bound features: none counts as unperceived
+            perceived = (self.learned.perceived() if self.learned is not None
+                         else np.ones(len(self.skills), dtype=bool))
             if mode == "evidence" and of == "best":
-                unseen = ~self.learned.perceived()
+                unseen = ~perceived
                 q = strategy.q_values(o)
                 tried = int(np.flatnonzero(unseen)[np.argmax(q[unseen])]) if unseen.any() else None
             else:
                 greedy = strategy.greedy_action(o)
                 tried = greedy if not available[greedy] and (
-                    mode == "signal" or of == "masked" or not self.learned.perceived()[greedy]) else None
+                    mode == "signal" or of == "masked" or not perceived[greedy]) else None
             if tried is not None:
                 strategy.observe(o, (0.0, 0.0), self.period, True, action=tried, rng=self.rng,
                                  masked=mode == "evidence")

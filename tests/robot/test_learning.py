@@ -246,3 +246,21 @@ def test_evidence_of_best_records_the_best_unperceived_action_even_when_not_gree
     assert len(exp) == n + 1
     last = exp.ids()[-2]
     assert exp.actions([last]).tolist() == [0] and exp.masked([last]).tolist() == [True]
+
+
+def test_evidence_with_hand_made_skills_masks_without_recording():
+    """`skill.unperceived = "evidence"` with hand-made skills (no bound features) and an unseen
+    base masked (`unseen_target = "unavailable"`): the robot goes on choosing, and no masked row
+    is recorded, for either reading of `evidence_of`."""
+    for evidence_of in ("unperceived", "best"):
+        sc = config.from_dict({**config.to_dict(SC), "robots": [
+            {"id": "r1", "controller": "learning", "unseen_target": "unavailable",
+             "skill": {"unperceived": "evidence", "evidence_of": evidence_of}}]})
+        c = LearningController(sc, sc.robots[0], np.random.default_rng(1))
+        m = build(sc.motivation, {"red": 20.0, "black": 10000.0})
+        for k in range(300):
+            p = perc(k)
+            p = Perception(p.tick, p.t, p.self_state, objects=p.objects, bases=p.bases[:1])
+            c.step(p, m.perceive(p, "r1"))
+        exp = c.strategies[0].model.experience
+        assert len(exp) > 1 and not exp.masked(exp.ids()).any()
